@@ -1,0 +1,145 @@
+"""The ``armtable`` command line.
+
+Each subcommand is a thin wrapper over a library function; heavy imports happen inside the
+handler that needs them. Bad input prints one line ``armtable: error: <file>: <field>: <reason>``
+and exits 2; no traceback.
+
+An ``INSTANCE`` argument is a path to an instance JSON file or the name of a built-in paper
+object (``obj1`` .. ``obj6``), generated on the fly from its fixed seed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from planners.fileio import InputError
+
+__all__ = ["build_parser", "main", "resolve_instance"]
+
+
+def resolve_instance(arg: str):  # -> planners.instance.Instance
+    """Load an instance from a file, or build a paper object by name (``obj1`` .. ``obj6``)."""
+    from planners.generator import PAPER_OBJECTS, paper_instance
+    from planners.instance import load_instance
+
+    path = Path(arg)
+    if not path.exists() and arg in PAPER_OBJECTS:
+        return paper_instance(arg)
+    return load_instance(path)
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
+    from planners.instance import save_instance
+
+    if args.kind == "paper":
+        out = Path(args.out)
+        if out.suffix == ".json":
+            raise InputError(out, "--out", "for 'generate paper' give a folder, not a .json file")
+        for name in PAPER_OBJECTS:
+            instance = paper_instance(name, random_spin=args.random_spin)
+            path = save_instance(instance, out / f"{name}.json")
+            print(f"{path}  N={instance.n_goals}", file=sys.stderr)
+        return 0
+    if args.goals is None or args.goals < 1:
+        raise InputError("<command line>", "--goals", "'generate random' needs --goals N with N >= 1")
+    rng = np.random.default_rng(args.seed)
+    name = args.name or f"random_n{args.goals}_s{args.seed}"
+    instance = random_instance(args.goals, rng, name=name, random_spin=args.random_spin)
+    out = Path(args.out)
+    if out.is_dir() or not out.suffix:
+        out = out / f"{name}.json"
+    path = save_instance(instance, out)
+    print(f"{path}  N={instance.n_goals}", file=sys.stderr)
+    return 0
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from planners.urdf import write_urdf
+
+    instance = resolve_instance(args.instance)
+    path = write_urdf(instance.cell, args.out, name=instance.cell.name)
+    print(path, file=sys.stderr)
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from planners.candidates import goal_candidates, table_angles
+
+    instance = resolve_instance(args.instance)
+    cell = instance.cell
+    angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(args.step_deg))
+    start = time.perf_counter()
+    ik_only = goal_candidates(cell, instance.goal_poses(), angles, check_collision=False)
+    ik_time = time.perf_counter() - start
+    cand = goal_candidates(cell, instance.goal_poses(), angles)
+    total_time = time.perf_counter() - start - ik_time
+    print(f"instance {instance.name}: N={instance.n_goals}, arm {cell.arm.name}, {len(angles)} table angles")
+    print(f"IK for {instance.n_goals} goals x {len(angles)} angles: {ik_time * 1e3:.1f} ms")
+    print(f"IK + static collision filter: {total_time * 1e3:.1f} ms")
+    print(f"{'goal':>6} {'face':>4} {'IK sols':>8} {'collision-free':>15} {'valid angles':>13}")
+    ik_counts, counts, n_angles = ik_only.counts_per_goal(), cand.counts_per_goal(), cand.valid_angles_per_goal()
+    for i, goal in enumerate(instance.goals):
+        print(f"{goal.id:>6} {goal.face:>4} {ik_counts[i]:8d} {counts[i]:15d} {n_angles[i]:13d}")
+    faces = instance.faces()
+    print("valid table angles per face (min / mean / max over its goals):")
+    for face in dict.fromkeys(faces):
+        sel = np.array([f == face for f in faces])
+        v = n_angles[sel]
+        print(f"  {face:>4}: {v.min()} / {v.mean():.1f} / {v.max()}  ({sel.sum()} goals)")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``armtable`` command."""
+    parser = argparse.ArgumentParser(prog="armtable", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
+    g.add_argument("kind", choices=["paper", "random"])
+    g.add_argument("--out", required=True, help="folder (paper) or file/folder (random)")
+    g.add_argument("--goals", type=int, help="number of goals (random)")
+    g.add_argument("--seed", type=int, default=0, help="seed of the random object (default 0)")
+    g.add_argument("--name", help="instance name (random; default random_n<N>_s<seed>)")
+    g.add_argument("--random-spin", action="store_true", help="random tool spin about each approach axis")
+    g.set_defaults(func=_cmd_generate)
+
+    u = sub.add_parser("urdf", help="write the instance's cell as URDF (boxes as collision geometry)")
+    u.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    u.add_argument("--out", required=True, help="URDF file to write")
+    u.set_defaults(func=_cmd_urdf)
+
+    i = sub.add_parser("info", help="IK solutions and valid table angles of every goal")
+    i.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    i.add_argument("--step-deg", type=float, default=5.0, help="table angle step in degrees (default 5)")
+    i.set_defaults(func=_cmd_info)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 ok, 2 bad input, 130 interrupted)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except InputError as e:
+        print(f"armtable: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("armtable: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stderr.close()
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,253 @@
+"""The robot cell: a 6R arm with spherical wrist beside a 1-axis rotary table.
+
+Everything here is SI: metres, radians, seconds. The paper's Table I (Gueta et al.) gives its
+numbers in millimetres and degrees; they are converted exactly once, in :func:`default_cell`
+and the arm presets below, and nowhere else.
+
+Frames
+------
+``world``
+    z up, the table axis is the world z axis through the origin.
+``base``
+    the arm base; J1 rotates about its z axis; ``world_from_base`` is a translation (and
+    optionally a rotation) given by :attr:`ArmModel.base_position` / :attr:`ArmModel.base_rotation`.
+``table``
+    rotates with the table joint (angle ``theta0``) about world z; its origin is on the axis at
+    the table top.
+``object``
+    the workpiece frame, fixed to ``table``: goals are given in it. Its origin is the centre of
+    the workpiece's bottom face (on the table top), axes parallel to the box edges.
+
+Sources: the joint speeds, base position, table and workpiece sizes are the paper's (Table I).
+The arm geometry is public kinematic data of the Denso VS-6556 / VS-6577 written as OPW
+parameters (Brandstoetter, Angerer, Hofbaur 2014), with the joint limits of their data
+sheets; the collision boxes are sized like the real links, not measured from CAD.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planners.transforms import rot_z, transform
+
+__all__ = [
+    "ARM_LINKS",
+    "HOME_TCP_POSITION",
+    "TABLE_LINKS",
+    "TOOL_DOWN",
+    "ArmModel",
+    "Box",
+    "Cell",
+    "OPWParameters",
+    "TableModel",
+    "arm_preset",
+    "default_cell",
+    "vs6556",
+    "vs6577",
+]
+
+#: Frames of the arm that boxes may be attached to, in kinematic order. ``link_i`` moves with
+#: joint i; ``link_6`` is the flange frame; ``tcp`` is the tool centre point.
+ARM_LINKS: tuple[str, ...] = ("base", "link_1", "link_2", "link_3", "link_4", "link_5", "link_6", "tcp")
+
+#: Frames on the table side.
+TABLE_LINKS: tuple[str, ...] = ("table", "object")
+
+
+@dataclass(frozen=True)
+class OPWParameters:
+    """Geometry of an ortho-parallel 6R arm with spherical wrist (metres).
+
+    ``a1``: J1 axis to J2 axis, radial; ``a2``: elbow offset, perpendicular to the forearm;
+    ``b``: lateral offset of J2; ``c1``: height of J2 above the base; ``c2``: upper arm (J2 to
+    J3); ``c3``: forearm (J3 to wrist centre); ``c4``: wrist centre to flange. ``offsets`` (rad,
+    6) relate a controller's joint zero to the OPW zero (arm pointing straight up):
+    ``opw_angle = joint_value - offset``, the convention of ROS ``opw_kinematics``.
+    """
+
+    a1: float
+    a2: float
+    b: float
+    c1: float
+    c2: float
+    c3: float
+    c4: float
+    offsets: tuple[float, float, float, float, float, float] = (0.0,) * 6
+
+
+@dataclass(frozen=True)
+class Box:
+    """An oriented box attached to a frame: centre (m) in that frame, full edge lengths (m).
+
+    The box axes are parallel to the frame's axes.
+    """
+
+    name: str
+    link: str
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ArmModel:
+    """A 6-axis OPW arm: geometry, joint limits (rad), speeds (rad/s), tool and collision boxes."""
+
+    name: str
+    opw: OPWParameters
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    max_speed: tuple[float, ...]
+    base_position: tuple[float, float, float]
+    base_rotation: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    tool_length: float = 0.100
+    boxes: tuple[Box, ...] = ()
+
+    @property
+    def world_from_base(self) -> np.ndarray:
+        """``(4, 4)`` transform of the arm base in the world."""
+        return transform(np.array(self.base_rotation), np.array(self.base_position))
+
+
+@dataclass(frozen=True)
+class TableModel:
+    """The rotary table: joint limits (rad), speed (rad/s), height of its top (m), boxes.
+
+    ``object_origin`` is the origin of the ``object`` frame in the ``table`` frame (m).
+    """
+
+    lower: float
+    upper: float
+    max_speed: float
+    top_height: float
+    boxes: tuple[Box, ...]
+    object_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def world_from_table(self, theta0: np.ndarray | float) -> np.ndarray:
+        """``(..., 4, 4)`` pose of the table frame for table angles ``theta0`` (rad, shape ``(...)``)."""
+        theta0 = np.asarray(theta0, dtype=float)
+        return transform(rot_z(theta0), np.broadcast_to([0.0, 0.0, self.top_height], (*theta0.shape, 3)))
+
+    def world_from_object(self, theta0: np.ndarray | float) -> np.ndarray:
+        """``(..., 4, 4)`` pose of the workpiece frame for table angles ``theta0`` (rad)."""
+        out = self.world_from_table(theta0)
+        out[..., :3, 3] += np.einsum("...ij,j->...i", out[..., :3, :3], np.asarray(self.object_origin))
+        return out
+
+    def box(self, name: str) -> Box:
+        """The table-side box called ``name``; ``KeyError`` if there is none."""
+        for b in self.boxes:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """An arm and a table: the whole 7-joint system (table angle first, then J1..J6)."""
+
+    arm: ArmModel
+    table: TableModel
+    name: str = "default"
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits, shape ``(7,)`` (rad), table first."""
+        return np.array([self.table.lower, *self.arm.lower])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits, shape ``(7,)`` (rad), table first."""
+        return np.array([self.table.upper, *self.arm.upper])
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        """Joint speed limits, shape ``(7,)`` (rad/s), table first."""
+        return np.array([self.table.max_speed, *self.arm.max_speed])
+
+    def workpiece_box(self) -> Box:
+        """The workpiece box (in the ``object`` frame)."""
+        return self.table.box("workpiece")
+
+
+def _deg(*values: float) -> tuple[float, ...]:
+    return tuple(float(np.deg2rad(v)) for v in values)
+
+
+def _arm_boxes(opw: OPWParameters, tool_length: float) -> tuple[Box, ...]:
+    """Collision boxes sized like a Denso VS arm of the given geometry (metres)."""
+    a2, c1, c2, c3, c4 = opw.a2, opw.c1, opw.c2, opw.c3, opw.c4
+    return (
+        # Column from the base plate up to (and around) the J2 housing; turns with J1.
+        Box("shoulder", "link_1", (0.0, 0.0, 0.5 * c1), (0.16, 0.16, c1 + 0.06)),
+        # Upper arm, J2 to J3, covering both joint housings.
+        Box("upper_arm", "link_2", (0.0, 0.0, 0.5 * c2), (0.10, 0.12, c2 + 0.10)),
+        # Elbow housing: from the J3 axis across the offset a2 to the forearm axis.
+        Box("elbow", "link_3", (0.5 * a2, 0.0, 0.0), (abs(a2) + 0.10, 0.10, 0.10)),
+        # Forearm, along its axis from the elbow to just short of the wrist centre.
+        Box("forearm", "link_3", (a2, 0.0, 0.5 * (c3 - 0.04)), (0.08, 0.08, c3 - 0.04)),
+        # Wrist (J5 housing) from behind the wrist centre up to the flange.
+        Box("wrist", "link_5", (0.0, 0.0, 0.5 * (c4 - 0.035)), (0.07, 0.07, c4 + 0.035)),
+        # Tool from the flange to the TCP: the cell card's 0.05 x 0.05 x 0.10 box.
+        Box("tool", "link_6", (0.0, 0.0, 0.5 * tool_length), (0.05, 0.05, tool_length)),
+    )
+
+
+def vs6556(base_position: tuple[float, float, float] = (-0.540, 0.0, 0.300), tool_length: float = 0.100) -> ArmModel:
+    """Denso VS-6556 (reach ~0.65 m) as an OPW arm, with the paper's joint speeds."""
+    opw = OPWParameters(a1=0.075, a2=-0.090, b=0.0, c1=0.335, c2=0.270, c3=0.295, c4=0.080)
+    return ArmModel(
+        name="denso_vs6556",
+        opw=opw,
+        lower=_deg(-170, -100, -119, -190, -120, -360),
+        upper=_deg(170, 135, 166, 190, 120, 360),
+        max_speed=_deg(250, 250, 250, 410, 410, 660),
+        base_position=base_position,
+        tool_length=tool_length,
+        boxes=_arm_boxes(opw, tool_length),
+    )
+
+
+def vs6577(base_position: tuple[float, float, float] = (-0.540, 0.0, 0.300), tool_length: float = 0.100) -> ArmModel:
+    """Denso VS-6577 (reach ~0.85 m): the VS-6556 with longer upper arm and forearm."""
+    arm = vs6556(base_position, tool_length)
+    opw = replace(arm.opw, c2=0.365, c3=0.405)
+    return replace(arm, name="denso_vs6577", opw=opw, boxes=_arm_boxes(opw, tool_length))
+
+
+_ARM_PRESETS = {"denso_vs6556": vs6556, "denso_vs6577": vs6577}
+
+
+def arm_preset(name: str) -> ArmModel:
+    """An arm by preset name (``"denso_vs6556"``, ``"denso_vs6577"``); ``ValueError`` otherwise."""
+    try:
+        return _ARM_PRESETS[name]()
+    except KeyError:
+        raise ValueError(f"unknown arm preset {name!r}; known: {sorted(_ARM_PRESETS)}") from None
+
+
+def default_cell(arm: str = "denso_vs6556") -> Cell:
+    """The paper's cell (Table I), converted to SI.
+
+    Arm base at (-540, 0, 300) mm, x axis towards the table; table axis = world z; table box
+    400 x 400 x 400 mm (top at z = 400 mm), rotating; workpiece box 400 x 400 x 150 mm on top of
+    it; table speed 360 deg/s, limits -180..+180 deg.
+    """
+    table = TableModel(
+        lower=float(np.deg2rad(-180.0)),
+        upper=float(np.deg2rad(180.0)),
+        max_speed=float(np.deg2rad(360.0)),
+        top_height=0.400,
+        boxes=(
+            Box("table", "table", (0.0, 0.0, -0.200), (0.400, 0.400, 0.400)),
+            Box("workpiece", "object", (0.0, 0.0, 0.075), (0.400, 0.400, 0.150)),
+        ),
+    )
+    return Cell(arm=arm_preset(arm), table=table, name=f"paper_{arm}")
+
+
+#: Tool pointing straight down, tool x along world x: the home orientation of the TCP.
+TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
+#: Home TCP position of the paper (Table I: x = 0, y = 0, z = 700 mm), in the world frame.
+HOME_TCP_POSITION = np.array([0.0, 0.0, 0.700])

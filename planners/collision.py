@@ -1,0 +1,270 @@
+"""Collision checking between the arm and the table side with oriented boxes (OBBs).
+
+The test is the separating-axis theorem for two boxes (Gottschalk, Lin, Manocha, "OBBTree",
+1996: the paper's ref. [19]): 15 candidate axes, the 3 face normals of each box and the 9
+cross products of their edges. It is vectorised over any leading batch shape, so the boxes of
+all samples of many moves are tested in one call.
+
+**Definition used everywhere.** A move from ``q_a`` to ``q_b`` (7 joints, table first) is
+collision-free when every configuration on the straight joint-space segment, sampled so that no
+joint moves more than :data:`MOVE_STEP` (1 degree) between samples (both ends included), has no
+arm-side box (links, tool) overlapping a table-side box (table, workpiece). Touching counts as
+overlapping.
+
+python-fcl is a second, independent backend (:class:`FCLChecker`), used by the verifier and
+the tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from planners.cell import ARM_LINKS, TABLE_LINKS, Cell
+from planners.kinematics import arm_link_frames
+
+__all__ = [
+    "MOVE_STEP",
+    "Boxes",
+    "CellBoxes",
+    "FCLChecker",
+    "boxes_overlap",
+    "configurations_collide",
+    "move_sample_counts",
+    "moves_collide",
+    "sample_moves",
+]
+
+#: Largest joint change between two collision samples of a move (rad): 1 degree.
+MOVE_STEP: float = float(np.deg2rad(1.0))
+
+
+class Boxes(NamedTuple):
+    """A batch of oriented boxes in one frame.
+
+    center : (..., 3) metres; rotation : (..., 3, 3), columns are the box axes;
+    half : (..., 3) half edge lengths, metres.
+    """
+
+    center: np.ndarray
+    rotation: np.ndarray
+    half: np.ndarray
+
+
+def boxes_overlap(a: Boxes, b: Boxes, eps: float = 1e-9) -> np.ndarray:
+    """Separating-axis test for box pairs; shapes broadcast over the batch axes.
+
+    Returns ``(...)`` bool, True where the boxes overlap (or touch). ``eps`` pads the
+    absolute rotation terms so that near-parallel edges, whose cross product is almost zero,
+    cannot produce a false separating axis.
+    """
+    # Express b in a's frame: R = A^T B, t = A^T (cb - ca).
+    At = np.swapaxes(a.rotation, -1, -2)
+    R = At @ b.rotation
+    t = np.einsum("...ij,...j->...i", At, b.center - a.center)
+    AbsR = np.abs(R) + eps
+    ea, eb = a.half, b.half
+    # Axes of a: L = A_i.
+    sep = np.any(np.abs(t) > ea + np.einsum("...ij,...j->...i", AbsR, eb), axis=-1)
+    # Axes of b: L = B_j; projection of t is (R^T t)_j.
+    tb = np.einsum("...ij,...i->...j", R, t)
+    sep |= np.any(np.abs(tb) > np.einsum("...ij,...i->...j", AbsR, ea) + eb, axis=-1)
+    # Cross products A_i x B_j (indices cyclic: i1 = i+1, i2 = i+2).
+    for i in range(3):
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            ra = ea[..., i1] * AbsR[..., i2, j] + ea[..., i2] * AbsR[..., i1, j]
+            rb = eb[..., j1] * AbsR[..., i, j2] + eb[..., j2] * AbsR[..., i, j1]
+            dist = np.abs(t[..., i2] * R[..., i1, j] - t[..., i1] * R[..., i2, j])
+            sep |= dist > ra + rb
+    return ~sep
+
+
+@dataclass(frozen=True)
+class CellBoxes:
+    """The collision boxes of a cell, arranged for batched queries.
+
+    Arm boxes are posed from :func:`arm_link_frames`; table boxes from the table angle.
+    """
+
+    arm_names: tuple[str, ...]
+    arm_link_index: np.ndarray  # (Ba,) index into ARM_LINKS
+    arm_local: np.ndarray  # (Ba, 4, 4) link_from_box
+    arm_half: np.ndarray  # (Ba, 3)
+    table_names: tuple[str, ...]
+    table_local: np.ndarray  # (Bt, 4, 4) table_from_box
+    table_half: np.ndarray  # (Bt, 3)
+    world_from_base: np.ndarray  # (4, 4)
+    table_top: float
+
+    @staticmethod
+    def of(cell: Cell) -> CellBoxes:
+        """Collect the boxes of ``cell``."""
+        arm_boxes, table_boxes = cell.arm.boxes, cell.table.boxes
+        for b in arm_boxes:
+            if b.link not in ARM_LINKS:
+                raise ValueError(f"arm box {b.name!r}: unknown link {b.link!r}; known: {ARM_LINKS}")
+        for b in table_boxes:
+            if b.link not in TABLE_LINKS:
+                raise ValueError(f"table box {b.name!r}: unknown link {b.link!r}; known: {TABLE_LINKS}")
+
+        def local(center: tuple[float, float, float]) -> np.ndarray:
+            T = np.eye(4)
+            T[:3, 3] = center
+            return T
+
+        origin = np.asarray(cell.table.object_origin)
+        return CellBoxes(
+            arm_names=tuple(b.name for b in arm_boxes),
+            arm_link_index=np.array([ARM_LINKS.index(b.link) for b in arm_boxes], dtype=int),
+            arm_local=np.array([local(b.center) for b in arm_boxes]).reshape(-1, 4, 4),
+            arm_half=0.5 * np.array([b.size for b in arm_boxes], dtype=float).reshape(-1, 3),
+            table_names=tuple(b.name for b in table_boxes),
+            table_local=np.array(
+                [local(tuple(np.add(b.center, origin if b.link == "object" else 0.0))) for b in table_boxes]
+            ).reshape(-1, 4, 4),
+            table_half=0.5 * np.array([b.size for b in table_boxes], dtype=float).reshape(-1, 3),
+            world_from_base=cell.arm.world_from_base,
+            table_top=cell.table.top_height,
+        )
+
+    def arm_world(self, cell: Cell, q_arm: np.ndarray) -> Boxes:
+        """Arm boxes in the world for arm configurations ``(..., 6)``: batch ``(..., Ba)``."""
+        frames = arm_link_frames(cell.arm, q_arm)[..., self.arm_link_index, :, :]
+        world = self.world_from_base @ frames @ self.arm_local
+        return Boxes(world[..., :3, 3], world[..., :3, :3], np.broadcast_to(self.arm_half, (*world.shape[:-2], 3)))
+
+    def table_world(self, theta0: np.ndarray) -> Boxes:
+        """Table-side boxes in the world for table angles ``(...)``: batch ``(..., Bt)``."""
+        theta0 = np.asarray(theta0, dtype=float)[..., None]
+        c, s = np.cos(theta0), np.sin(theta0)
+        local_c = self.table_local[:, :3, 3]
+        height = np.broadcast_to(local_c[:, 2] + self.table_top, (*c.shape[:-1], len(local_c)))
+        center = np.stack(
+            [c * local_c[:, 0] - s * local_c[:, 1], s * local_c[:, 0] + c * local_c[:, 1], height], axis=-1
+        )
+        rot = np.zeros((*center.shape[:-1], 3, 3))
+        rot[..., 0, 0], rot[..., 0, 1], rot[..., 1, 0], rot[..., 1, 1], rot[..., 2, 2] = c, -s, s, c, 1.0
+        return Boxes(center, rot, np.broadcast_to(self.table_half, center.shape))
+
+
+def configurations_collide(cell: Cell, q: ArrayLike, boxes: CellBoxes | None = None) -> np.ndarray:
+    """True where a configuration ``(..., 7)`` (table first) has an arm box overlapping a table box.
+
+    Returns ``(...)`` bool.
+    """
+    q = np.asarray(q, dtype=float)
+    boxes = boxes or CellBoxes.of(cell)
+    arm = boxes.arm_world(cell, q[..., 1:])  # (..., Ba)
+    table = boxes.table_world(q[..., 0])  # (..., Bt)
+    a = Boxes(arm.center[..., :, None, :], arm.rotation[..., :, None, :, :], arm.half[..., :, None, :])
+    b = Boxes(table.center[..., None, :, :], table.rotation[..., None, :, :, :], table.half[..., None, :, :])
+    return boxes_overlap(a, b).any(axis=(-1, -2))
+
+
+def move_sample_counts(q_a: ArrayLike, q_b: ArrayLike, step: float = MOVE_STEP) -> np.ndarray:
+    """Number of intervals per move ``(M,)`` so that no joint changes more than ``step`` (rad)."""
+    delta = np.abs(np.asarray(q_b, dtype=float) - np.asarray(q_a, dtype=float)).max(axis=-1)
+    return np.maximum(np.ceil(delta / step - 1e-9), 1).astype(int)
+
+
+def sample_moves(q_a: ArrayLike, q_b: ArrayLike, step: float = MOVE_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """All collision samples of M straight joint-space moves.
+
+    Parameters
+    ----------
+    q_a, q_b : array-like, shape (M, 7)
+        Start and end configurations (rad).
+
+    Returns
+    -------
+    samples : ndarray, shape (sum(n_m + 1), 7)
+        Both ends included, move after move.
+    starts : ndarray, shape (M,)
+        Index of each move's first sample in ``samples``.
+    """
+    q_a = np.atleast_2d(np.asarray(q_a, dtype=float))
+    q_b = np.atleast_2d(np.asarray(q_b, dtype=float))
+    n = move_sample_counts(q_a, q_b, step)
+    owner = np.repeat(np.arange(len(n)), n + 1)
+    starts = np.concatenate([[0], np.cumsum(n + 1)[:-1]])
+    frac = (np.arange(len(owner)) - starts[owner]) / n[owner]
+    samples = q_a[owner] + frac[:, None] * (q_b[owner] - q_a[owner])
+    return samples, starts
+
+
+def moves_collide(
+    cell: Cell,
+    q_a: ArrayLike,
+    q_b: ArrayLike,
+    *,
+    step: float = MOVE_STEP,
+    boxes: CellBoxes | None = None,
+    chunk: int = 200_000,
+) -> np.ndarray:
+    """True for each move ``q_a[m] -> q_b[m]`` (shapes ``(M, 7)``) that collides somewhere.
+
+    Every sample of every move is posed and tested in batches of at most ``chunk`` samples.
+    """
+    boxes = boxes or CellBoxes.of(cell)
+    samples, starts = sample_moves(q_a, q_b, step)
+    hit = np.empty(len(samples), dtype=bool)
+    for lo in range(0, len(samples), chunk):
+        hit[lo : lo + chunk] = configurations_collide(cell, samples[lo : lo + chunk], boxes)
+    if len(starts) == 0:
+        return np.zeros(0, dtype=bool)
+    return np.logical_or.reduceat(hit, starts)
+
+
+class FCLChecker:
+    """The same arm-versus-table test with python-fcl boxes, one configuration at a time.
+
+    Independent of :func:`boxes_overlap`; slow, but a trusted second opinion.
+    """
+
+    def __init__(self, cell: Cell) -> None:
+        import fcl
+
+        self._fcl = fcl
+        self.cell = cell
+        self.boxes = CellBoxes.of(cell)
+        self._arm = [fcl.CollisionObject(fcl.Box(*(2 * h))) for h in self.boxes.arm_half]
+        self._table = [fcl.CollisionObject(fcl.Box(*(2 * h))) for h in self.boxes.table_half]
+        self._request = fcl.CollisionRequest()
+
+    def _place(self, objects: list, world: Boxes) -> None:
+        for obj, c, R in zip(objects, world.center, world.rotation, strict=True):
+            obj.setTransform(self._fcl.Transform(R, c))
+
+    def configuration_collides(self, q: ArrayLike) -> bool:
+        """True if configuration ``q`` ``(7,)`` has an arm box overlapping a table box."""
+        q = np.asarray(q, dtype=float)
+        self._place(self._arm, self.boxes.arm_world(self.cell, q[1:]))
+        self._place(self._table, self.boxes.table_world(q[0]))
+        for a in self._arm:
+            for b in self._table:
+                if self._fcl.collide(a, b, self._request, self._fcl.CollisionResult()) > 0:
+                    return True
+        return False
+
+    def move_collides(self, q_a: ArrayLike, q_b: ArrayLike, step: float = MOVE_STEP) -> bool:
+        """True if any 1-degree sample of the move ``q_a -> q_b`` collides (see module docstring)."""
+        samples, _ = sample_moves(np.atleast_2d(q_a), np.atleast_2d(q_b), step)
+        return any(self.configuration_collides(s) for s in samples)
+
+    @staticmethod
+    def boxes_collide(a: Boxes, b: Boxes) -> np.ndarray:
+        """fcl's verdict on box pairs ``a[i]`` vs ``b[i]`` (flat batches ``(n, ...)``), one call each."""
+        import fcl
+
+        request = fcl.CollisionRequest()
+        out = np.empty(len(a.center), dtype=bool)
+        for i in range(len(out)):
+            oa = fcl.CollisionObject(fcl.Box(*(2 * a.half[i])), fcl.Transform(a.rotation[i], a.center[i]))
+            ob = fcl.CollisionObject(fcl.Box(*(2 * b.half[i])), fcl.Transform(b.rotation[i], b.center[i]))
+            out[i] = fcl.collide(oa, ob, request, fcl.CollisionResult()) > 0
+        return out

@@ -1,0 +1,64 @@
+"""Reading and writing files: atomic writes and one-line input errors.
+
+Every file the project writes goes through :func:`write_atomic` (a temporary file in the same
+folder, then ``os.replace``), so an interrupted run never leaves a half-written file behind.
+Every problem with a file the user gave is an :class:`InputError` whose message names the file,
+the field and the reason on one line.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+__all__ = ["InputError", "read_json", "write_atomic", "write_json"]
+
+
+class InputError(ValueError):
+    """Bad user input: ``"<file>: <field>: <reason>"`` on one line."""
+
+    def __init__(self, source: str | os.PathLike[str], field: str, reason: str) -> None:
+        self.source, self.field, self.reason = str(source), field, reason
+        where = f"{self.source}: {field}" if field else self.source
+        super().__init__(f"{where}: {reason}".replace("\n", " "))
+
+
+def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode) as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
+    """Write ``obj`` as indented JSON, atomically."""
+    return write_atomic(path, json.dumps(obj, indent=1) + "\n")
+
+
+def read_json(path: str | os.PathLike[str]) -> Any:
+    """Parse a JSON file; a missing file or bad JSON is an :class:`InputError`."""
+    path = Path(path)
+    if not path.exists():
+        raise InputError(path, "", "no such file")
+    if path.is_dir():
+        raise InputError(path, "", "is a directory, expected a JSON file")
+    try:
+        return json.loads(path.read_text())  # NaN/Infinity parse; field validators reject them by name
+    except UnicodeDecodeError as e:
+        raise InputError(path, "", f"not UTF-8 text ({e.reason})") from None
+    except json.JSONDecodeError as e:
+        raise InputError(path, f"line {e.lineno} column {e.colno}", f"invalid JSON: {e.msg}") from None

@@ -1,0 +1,317 @@
+"""Problem instances: a cell, a home configuration and goals on the workpiece, as JSON.
+
+Format ``armtable-instance/1`` (SI units: metres, radians)::
+
+    {
+      "format": "armtable-instance/1",
+      "name": "obj1",
+      "cell": {...},                      # see cell_to_dict; or a preset name "denso_vs6556"
+      "home": [7 floats],                 # table angle, then J1..J6 (rad)
+      "goals": [
+        {"id": "g01", "face": "top",     # face: top, +x, -x, +y, -y
+         "position": [x, y, z],           # TCP position in the workpiece frame ("object"), m
+         "rotation": [[3x3]]}             # columns: tool x, y, z axes in the object frame;
+      ]                                   # z is the approach direction, into the face
+    }
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planners.cell import ArmModel, Box, Cell, OPWParameters, TableModel, arm_preset, default_cell
+from planners.fileio import InputError, read_json, write_json
+from planners.transforms import check_rotation, transform
+
+__all__ = [
+    "FACES",
+    "INSTANCE_FORMAT",
+    "Goal",
+    "Instance",
+    "cell_from_dict",
+    "cell_to_dict",
+    "load_instance",
+    "save_instance",
+]
+
+INSTANCE_FORMAT = "armtable-instance/1"
+#: Workpiece faces a goal can lie on (the bottom face rests on the table).
+FACES: tuple[str, ...] = ("top", "+x", "-x", "+y", "-y")
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A TCP pose to reach, in the workpiece frame: position (m), rotation (3x3)."""
+
+    id: str
+    face: str
+    position: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]
+
+    @property
+    def object_from_tcp(self) -> np.ndarray:
+        """``(4, 4)`` pose of the TCP at this goal, in the workpiece frame."""
+        return transform(np.array(self.rotation), np.array(self.position))
+
+
+@dataclass(frozen=True)
+class Instance:
+    """A planning problem: cell, home configuration ``(7,)`` (rad, table first), goals."""
+
+    name: str
+    cell: Cell
+    home: tuple[float, ...]
+    goals: tuple[Goal, ...]
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    def goal_poses(self) -> np.ndarray:
+        """``(N, 4, 4)`` goal poses in the workpiece frame."""
+        return np.array([g.object_from_tcp for g in self.goals]).reshape(-1, 4, 4)
+
+    def goal_positions(self) -> np.ndarray:
+        """``(N, 3)`` goal positions in the workpiece frame (m)."""
+        return np.array([g.position for g in self.goals], dtype=float).reshape(-1, 3)
+
+    def goal_ids(self) -> list[str]:
+        return [g.id for g in self.goals]
+
+    def faces(self) -> list[str]:
+        return [g.face for g in self.goals]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form (format ``armtable-instance/1``)."""
+        return {
+            "format": INSTANCE_FORMAT,
+            "name": self.name,
+            "cell": cell_to_dict(self.cell),
+            "home": [float(x) for x in self.home],
+            "goals": [
+                {
+                    "id": g.id,
+                    "face": g.face,
+                    "position": [float(x) for x in g.position],
+                    "rotation": [[float(x) for x in row] for row in g.rotation],
+                }
+                for g in self.goals
+            ],
+        }
+
+    @staticmethod
+    def from_dict(data: Any, source: str = "<instance>") -> Instance:
+        """Validate and read the JSON form; bad input raises :class:`InputError`."""
+        return _parse_instance(data, str(source))
+
+
+def save_instance(instance: Instance, path: str | os.PathLike[str]) -> Path:
+    """Write ``instance`` as JSON, atomically."""
+    return write_json(path, instance.to_dict())
+
+
+def load_instance(path: str | os.PathLike[str]) -> Instance:
+    """Read and validate an instance file; every problem is a one-line :class:`InputError`."""
+    return Instance.from_dict(read_json(path), str(path))
+
+
+# --------------------------------------------------------------------------- cell <-> dict
+
+
+def _box_dict(b: Box) -> dict[str, Any]:
+    return {"name": b.name, "link": b.link, "center": list(b.center), "size": list(b.size)}
+
+
+def cell_to_dict(cell: Cell) -> dict[str, Any]:
+    """JSON-ready description of ``cell`` (SI units) that :func:`cell_from_dict` reads back."""
+    arm, table, p = cell.arm, cell.table, cell.arm.opw
+    return {
+        "name": cell.name,
+        "arm": {
+            "name": arm.name,
+            "opw": {k: getattr(p, k) for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")} | {"offsets": list(p.offsets)},
+            "lower": list(arm.lower),
+            "upper": list(arm.upper),
+            "max_speed": list(arm.max_speed),
+            "base_position": list(arm.base_position),
+            "base_rotation": [list(r) for r in arm.base_rotation],
+            "tool_length": arm.tool_length,
+            "boxes": [_box_dict(b) for b in arm.boxes],
+        },
+        "table": {
+            "lower": table.lower,
+            "upper": table.upper,
+            "max_speed": table.max_speed,
+            "top_height": table.top_height,
+            "object_origin": list(table.object_origin),
+            "boxes": [_box_dict(b) for b in table.boxes],
+        },
+    }
+
+
+class _Fields:
+    """Typed access to a JSON object that raises InputError naming the field path."""
+
+    def __init__(self, data: Any, source: str, path: str) -> None:
+        if not isinstance(data, dict):
+            raise InputError(source, path or "(top level)", f"expected an object, got {type(data).__name__}")
+        self.data, self.source, self.path = data, source, path
+
+    def _name(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def raw(self, key: str) -> Any:
+        if key not in self.data:
+            raise InputError(self.source, self._name(key), "missing")
+        return self.data[key]
+
+    def error(self, key: str, reason: str) -> InputError:
+        return InputError(self.source, self._name(key), reason)
+
+    def sub(self, key: str) -> _Fields:
+        return _Fields(self.raw(key), self.source, self._name(key))
+
+    def string(self, key: str) -> str:
+        value = self.raw(key)
+        if not isinstance(value, str) or not value:
+            raise self.error(key, f"expected a non-empty string, got {value!r}")
+        return value
+
+    def number(self, key: str, *, positive: bool = False) -> float:
+        value = self.raw(key)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(key, f"expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise self.error(key, f"not finite ({value})")
+        if positive and value <= 0:
+            raise self.error(key, f"must be > 0, got {value}")
+        return float(value)
+
+    def array(self, key: str, shape: tuple[int, ...]) -> np.ndarray:
+        value = self.raw(key)
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise self.error(key, f"expected numbers of shape {shape}") from None
+        if arr.shape != shape:
+            raise self.error(key, f"expected shape {shape}, got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise self.error(key, "contains NaN or infinity")
+        return arr
+
+    def items(self, key: str) -> list[_Fields]:
+        value = self.raw(key)
+        if not isinstance(value, list):
+            raise self.error(key, f"expected a list, got {type(value).__name__}")
+        return [_Fields(v, self.source, f"{self._name(key)}[{i}]") for i, v in enumerate(value)]
+
+
+def _parse_boxes(f: _Fields, key: str) -> tuple[Box, ...]:
+    boxes = []
+    for b in f.items(key):
+        size = b.array("size", (3,))
+        if np.any(size <= 0):
+            raise b.error("size", "edge lengths must be > 0")
+        boxes.append(Box(b.string("name"), b.string("link"), tuple(b.array("center", (3,))), tuple(size)))
+    return tuple(boxes)
+
+
+def _parse_cell(f: _Fields, key: str) -> Cell:
+    value = f.raw(key)
+    if isinstance(value, str):
+        try:
+            arm_preset(value)
+        except ValueError as e:
+            raise f.error(key, str(e)) from None
+        return default_cell(value)
+    c = f.sub(key)
+    a, t = c.sub("arm"), c.sub("table")
+    o = a.sub("opw")
+    opw = OPWParameters(
+        *(o.number(k) for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")),
+        offsets=tuple(o.array("offsets", (6,))) if "offsets" in o.data else (0.0,) * 6,
+    )
+    lower, upper = a.array("lower", (6,)), a.array("upper", (6,))
+    if np.any(lower >= upper):
+        raise a.error("upper", "every upper joint limit must exceed the lower one")
+    speed = a.array("max_speed", (6,))
+    if np.any(speed <= 0):
+        raise a.error("max_speed", "joint speeds must be > 0")
+    try:
+        base_rotation = check_rotation(a.array("base_rotation", (3, 3)))
+    except ValueError as e:
+        raise a.error("base_rotation", str(e)) from None
+    arm = ArmModel(
+        name=a.string("name"),
+        opw=opw,
+        lower=tuple(lower),
+        upper=tuple(upper),
+        max_speed=tuple(speed),
+        base_position=tuple(a.array("base_position", (3,))),
+        base_rotation=tuple(tuple(r) for r in base_rotation),
+        tool_length=a.number("tool_length", positive=True),
+        boxes=_parse_boxes(a, "boxes"),
+    )
+    table = TableModel(
+        lower=t.number("lower"),
+        upper=t.number("upper"),
+        max_speed=t.number("max_speed", positive=True),
+        top_height=t.number("top_height"),
+        boxes=_parse_boxes(t, "boxes"),
+        object_origin=tuple(t.array("object_origin", (3,))),
+    )
+    if table.lower >= table.upper:
+        raise t.error("upper", "must exceed lower")
+    if "workpiece" not in {b.name for b in table.boxes}:
+        raise t.error("boxes", "needs a box named 'workpiece'")
+    return Cell(arm=arm, table=table, name=c.string("name"))
+
+
+def cell_from_dict(data: Any, source: str = "<cell>") -> Cell:
+    """Read a cell written by :func:`cell_to_dict` (or a preset name); :class:`InputError` if bad."""
+    return _parse_cell(_Fields({"cell": data}, source, ""), "cell")
+
+
+def _inside_box(point: np.ndarray, box: Box) -> bool:
+    return bool(np.all(np.abs(point - np.asarray(box.center)) < 0.5 * np.asarray(box.size)))
+
+
+def _parse_instance(data: Any, source: str) -> Instance:
+    f = _Fields(data, source, "")
+    fmt = f.raw("format")
+    if fmt != INSTANCE_FORMAT:
+        raise f.error("format", f"unknown format {fmt!r}, expected {INSTANCE_FORMAT!r}")
+    name = f.string("name")
+    cell = _parse_cell(f, "cell")
+    home = f.array("home", (7,))
+    lo, hi = cell.lower, cell.upper
+    if np.any(home < lo - 1e-9) or np.any(home > hi + 1e-9):
+        j = int(np.argmax((home < lo - 1e-9) | (home > hi + 1e-9)))
+        raise f.error("home", f"joint {j} = {home[j]:.4f} rad is outside its limits [{lo[j]:.4f}, {hi[j]:.4f}]")
+    workpiece = cell.workpiece_box()
+    goals, seen = [], set()
+    for g in f.items("goals"):
+        gid = g.string("id")
+        if gid in seen:
+            raise g.error("id", f"duplicate goal id {gid!r}")
+        seen.add(gid)
+        face = g.string("face")
+        if face not in FACES:
+            raise g.error("face", f"unknown face {face!r}; known: {list(FACES)}")
+        position = g.array("position", (3,))
+        if _inside_box(position, workpiece):
+            raise g.error("position", f"{position.tolist()} lies inside the workpiece box")
+        try:
+            rotation = check_rotation(g.array("rotation", (3, 3)), tolerance=1e-6)
+        except ValueError as e:
+            raise g.error("rotation", str(e)) from None
+        goals.append(Goal(gid, face, tuple(position), tuple(tuple(r) for r in rotation)))
+    if not goals:
+        raise f.error("goals", "no goals")
+    return Instance(name=name, cell=cell, home=tuple(home), goals=tuple(goals))
