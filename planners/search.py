@@ -1,0 +1,233 @@
+"""Configuration search for a fixed goal order over the layered graph (paper section IV-B).
+
+Stage 0 and stage N+1 hold the home configuration; stage s (1..N) holds the candidate
+configurations of the s-th goal of the order (table angle + IK branch). An edge is a straight
+joint-space move; its weight is eq. (3) with the table as joint 0::
+
+    c(a, b) = max_j |a_j - b_j| / v_max_j          (seconds)
+
+and it is usable only if the move is collision-free (:mod:`planners.collision`).
+
+- :func:`greedy_search` (GM): stage by stage, the cheapest collision-free move from the vertex
+  chosen so far. At the last goal only vertices with a collision-free move home are eligible,
+  so GM does not walk into a dead end it could see one step ahead.
+- :func:`dijkstra_search` (DM): the exact shortest collision-free path through the layered
+  graph, by stage-wise dynamic programming with backtracking. Collisions are checked lazily:
+  solve without the unchecked edges' verdicts, check the edges of the shortest path, drop those
+  that collide and repeat. The result is exact, since every dropped edge really collides and
+  the final path is verified edge by edge.
+
+Both share a :class:`SearchGraph` per instance: the candidate vertices (which do not depend on
+the order), cost matrices per goal pair and a cache of collision verdicts per move.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planners.candidates import CandidateSet
+from planners.cell import Cell
+from planners.collision import CellBoxes, moves_collide
+
+__all__ = ["HOME", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
+
+#: Goal index used for the home configuration in a :class:`SearchGraph`.
+HOME = -1
+
+
+def move_cost(q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray) -> np.ndarray:
+    """Eq. (3): ``max_j |q_a - q_b| / v_max`` (s) over the last axis; shapes broadcast."""
+    return np.max(np.abs(np.asarray(q_a) - np.asarray(q_b)) / max_speed, axis=-1)
+
+
+@dataclass
+class SearchResult:
+    """Outcome of one search over a fixed order.
+
+    ``path`` is ``(N + 2, 7)``: home, each goal's configuration, home (rad). ``vertices[s]`` is
+    the vertex index (into :meth:`SearchGraph.vertices` of the s-th goal). ``failed_stage`` is the
+    first stage (1..N+1) that no collision-free move could reach, when ``path`` is None.
+    """
+
+    path: np.ndarray | None
+    vertices: list[int] | None
+    working_time: float
+    failed_stage: int | None = None
+    lazy_rounds: int = 0
+
+
+@dataclass
+class SearchGraph:
+    """Vertices, edge weights and collision verdicts of one instance, shared across orders.
+
+    Vertices of goal g are its valid candidate configurations, ordered by table angle index then
+    IK slot; ``angle_index[g]`` and ``branch_rank[g]`` say, for each, which table angle it is at
+    and how it ranks among the branches of that angle (0 = the branch closest to home in move
+    time, the one a single-branch search keeps).
+    """
+
+    cell: Cell
+    home: np.ndarray
+    candidates: CandidateSet
+    q: list[np.ndarray] = field(init=False)
+    angle_index: list[np.ndarray] = field(init=False)
+    branch_rank: list[np.ndarray] = field(init=False)
+    checks: int = field(init=False, default=0)
+    _boxes: CellBoxes = field(init=False)
+    _verdicts: dict[tuple[int, int, int, int], bool] = field(init=False, default_factory=dict)
+    _costs: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.home = np.asarray(self.home, dtype=float)
+        self._boxes = CellBoxes.of(self.cell)
+        speed = self.cell.max_speed
+        self.q, self.angle_index, self.branch_rank = [], [], []
+        cand = self.candidates
+        for g in range(cand.n_goals):
+            a_idx, slot = np.nonzero(cand.valid[g])
+            q = cand.q[g, a_idx, slot]
+            cost_home = move_cost(q, self.home, speed)
+            rank = np.empty(len(q), dtype=int)
+            for a in np.unique(a_idx):
+                members = np.flatnonzero(a_idx == a)
+                rank[members[np.argsort(cost_home[members], kind="stable")]] = np.arange(len(members))
+            self.q.append(q)
+            self.angle_index.append(a_idx)
+            self.branch_rank.append(rank)
+
+    @property
+    def max_speed(self) -> np.ndarray:
+        return self.cell.max_speed
+
+    def vertices(self, goal: int) -> np.ndarray:
+        """``(V, 7)`` configurations of ``goal`` (``HOME`` gives the home configuration)."""
+        return self.home[None] if goal == HOME else self.q[goal]
+
+    def select(self, goal: int, angle_indices: np.ndarray | None = None, one_branch: bool = False) -> np.ndarray:
+        """Vertex indices of ``goal`` at the given table-angle indices (all if None)."""
+        if goal == HOME:
+            return np.zeros(1, dtype=int)
+        keep = np.ones(len(self.q[goal]), dtype=bool)
+        if angle_indices is not None:
+            keep &= np.isin(self.angle_index[goal], angle_indices)
+        if one_branch:
+            keep &= self.branch_rank[goal] == 0
+        return np.flatnonzero(keep)
+
+    def cost_matrix(self, goal_a: int, goal_b: int) -> np.ndarray:
+        """``(V_a, V_b)`` move times between all vertices of two goals (cached)."""
+        key = (goal_a, goal_b)
+        if key not in self._costs:
+            self._costs[key] = move_cost(
+                self.vertices(goal_a)[:, None, :], self.vertices(goal_b)[None, :, :], self.max_speed
+            )
+        return self._costs[key]
+
+    def collides(self, goal_a: int, idx_a: np.ndarray, goal_b: int, idx_b: np.ndarray) -> np.ndarray:
+        """Collision verdict of moves ``vertex(goal_a, idx_a[m]) -> vertex(goal_b, idx_b[m])``.
+
+        Verdicts are cached per vertex pair; only unknown moves are checked, in one batch.
+        """
+        idx_a, idx_b = np.atleast_1d(idx_a), np.atleast_1d(idx_b)
+        keys = [(goal_a, int(i), goal_b, int(j)) for i, j in zip(idx_a, idx_b, strict=True)]
+        unknown = [m for m, k in enumerate(keys) if k not in self._verdicts]
+        if unknown:
+            qa = self.vertices(goal_a)[idx_a[unknown]]
+            qb = self.vertices(goal_b)[idx_b[unknown]]
+            hit = moves_collide(self.cell, qa, qb, boxes=self._boxes)
+            self.checks += len(unknown)
+            for m, h in zip(unknown, hit, strict=True):
+                self._verdicts[keys[m]] = bool(h)
+                # A move's straight line is the same both ways.
+                k = keys[m]
+                self._verdicts[(k[2], k[3], k[0], k[1])] = bool(h)
+        return np.array([self._verdicts[k] for k in keys], dtype=bool)
+
+    def path_of(self, goals: Sequence[int], vertices: Sequence[int]) -> np.ndarray:
+        """``(len, 7)`` configurations of a vertex sequence."""
+        return np.array([self.vertices(g)[v] for g, v in zip(goals, vertices, strict=True)])
+
+
+def _stages(order: Sequence[int], selections: Sequence[np.ndarray]) -> tuple[list[int], list[np.ndarray]]:
+    goals = [HOME, *order, HOME]
+    sel = [np.zeros(1, dtype=int), *selections, np.zeros(1, dtype=int)]
+    return goals, sel
+
+
+def _finish(graph: SearchGraph, goals: list[int], chosen: list[int], rounds: int) -> SearchResult:
+    path = graph.path_of(goals, chosen)
+    working_time = float(np.sum(move_cost(path[:-1], path[1:], graph.max_speed)))
+    return SearchResult(path=path, vertices=chosen[1:-1], working_time=working_time, lazy_rounds=rounds)
+
+
+def greedy_search(
+    graph: SearchGraph, order: Sequence[int], selections: Sequence[np.ndarray], *, batch: int = 8
+) -> SearchResult:
+    """GM: greedy nearest neighbour over the layered graph.
+
+    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. Candidates are tried
+    in increasing move time (ties by vertex index), ``batch`` at a time.
+    """
+    goals, sel = _stages(order, selections)
+    chosen = [0]
+    for s in range(1, len(goals)):
+        prev_goal, prev_v = goals[s - 1], chosen[-1]
+        costs = graph.cost_matrix(prev_goal, goals[s])[prev_v, sel[s]]
+        ranked = sel[s][np.argsort(costs, kind="stable")]
+        pick = None
+        for lo in range(0, len(ranked), batch):
+            chunk = ranked[lo : lo + batch]
+            free = ~graph.collides(prev_goal, np.full(len(chunk), prev_v), goals[s], chunk)
+            if s == len(goals) - 2:  # last goal: it must also have a way home
+                ok = np.flatnonzero(free)
+                if len(ok):
+                    free[ok] &= ~graph.collides(goals[s], chunk[ok], HOME, np.zeros(len(ok), dtype=int))
+            if free.any():
+                pick = int(chunk[np.argmax(free)])
+                break
+        if pick is None:
+            return SearchResult(path=None, vertices=None, working_time=np.inf, failed_stage=s)
+        chosen.append(pick)
+    return _finish(graph, goals, chosen, 0)
+
+
+def dijkstra_search(
+    graph: SearchGraph, order: Sequence[int], selections: Sequence[np.ndarray], *, max_rounds: int = 100_000
+) -> SearchResult:
+    """DM: exact shortest collision-free path over the layered graph, lazy collision checks.
+
+    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``.
+    """
+    goals, sel = _stages(order, selections)
+    n_stages = len(goals)
+    weights = [graph.cost_matrix(goals[s], goals[s + 1])[np.ix_(sel[s], sel[s + 1])].copy() for s in range(n_stages - 1)]
+    dist: list[np.ndarray] = [np.zeros(1)] + [np.empty(0)] * (n_stages - 1)
+    pred: list[np.ndarray] = [np.zeros(1, dtype=int)] + [np.empty(0, dtype=int)] * (n_stages - 1)
+    dirty = 0
+    for rounds in range(1, max_rounds + 1):
+        for s in range(dirty, n_stages - 1):
+            total = dist[s][:, None] + weights[s]
+            pred[s + 1] = np.argmin(total, axis=0)
+            dist[s + 1] = total[pred[s + 1], np.arange(total.shape[1])]
+        if not np.isfinite(dist[-1][0]):
+            failed = next(s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()) if not all(
+                np.isfinite(d).any() for d in dist
+            ) else n_stages - 1
+            return SearchResult(path=None, vertices=None, working_time=np.inf, failed_stage=failed, lazy_rounds=rounds)
+        local = [0] * n_stages
+        for s in range(n_stages - 1, 0, -1):
+            local[s - 1] = int(pred[s][local[s]])
+        bad = []
+        for s in range(n_stages - 1):
+            i, j = local[s], local[s + 1]
+            if graph.collides(goals[s], sel[s][i : i + 1], goals[s + 1], sel[s + 1][j : j + 1])[0]:
+                bad.append((s, i, j))
+        if not bad:
+            return _finish(graph, goals, [int(sel[s][local[s]]) for s in range(n_stages)], rounds)
+        for s, i, j in bad:
+            weights[s][i, j] = np.inf
+        dirty = min(s for s, _, _ in bad)
+    raise RuntimeError(f"DM did not converge in {max_rounds} rounds")
