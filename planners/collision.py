@@ -17,7 +17,7 @@ the tests.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -27,7 +27,9 @@ from planners.cell import ARM_LINKS, TABLE_LINKS, Cell
 from planners.kinematics import arm_link_frames
 
 __all__ = [
+    "BACKENDS",
     "MOVE_STEP",
+    "SAT_EPS",
     "Boxes",
     "CellBoxes",
     "FCLChecker",
@@ -40,6 +42,11 @@ __all__ = [
 
 #: Largest joint change between two collision samples of a move (rad): 1 degree.
 MOVE_STEP: float = float(np.deg2rad(1.0))
+#: Padding of the separating-axis test's absolute rotation terms (see :func:`boxes_overlap`).
+SAT_EPS: float = 1e-9
+#: Collision backends: ``"numba"`` (compiled, early exit; the default) and ``"numpy"`` (the
+#: vectorised reference). Both implement the same definition and agree on every verdict.
+BACKENDS: tuple[str, ...] = ("numba", "numpy")
 
 
 class Boxes(NamedTuple):
@@ -54,7 +61,7 @@ class Boxes(NamedTuple):
     half: np.ndarray
 
 
-def boxes_overlap(a: Boxes, b: Boxes, eps: float = 1e-9) -> np.ndarray:
+def boxes_overlap(a: Boxes, b: Boxes, eps: float = SAT_EPS) -> np.ndarray:
     """Separating-axis test for box pairs; shapes broadcast over the batch axes.
 
     Returns ``(...)`` bool, True where the boxes overlap (or touch). ``eps`` pads the
@@ -100,6 +107,7 @@ class CellBoxes:
     table_half: np.ndarray  # (Bt, 3)
     world_from_base: np.ndarray  # (4, 4)
     table_top: float
+    _kernel_args: tuple | None = field(default=None, repr=False, compare=False)
 
     @staticmethod
     def of(cell: Cell) -> CellBoxes:
@@ -132,6 +140,26 @@ class CellBoxes:
             table_top=cell.table.top_height,
         )
 
+    def kernel_args(self, cell: Cell) -> tuple:
+        """The arrays the compiled kernel takes, after the configurations (see collision_kernel)."""
+        if self._kernel_args is None:
+            p = cell.arm.opw
+            args = (
+                np.array([p.a1, p.a2, p.b, p.c1, p.c2, p.c3, p.c4, cell.arm.tool_length]),
+                np.asarray(p.offsets, dtype=float),
+                np.ascontiguousarray(self.world_from_base[:3, :3]),
+                np.ascontiguousarray(self.world_from_base[:3, 3]),
+                self.arm_link_index.astype(np.int64),
+                np.ascontiguousarray(self.arm_local[:, :3, 3]),
+                np.ascontiguousarray(self.arm_half),
+                np.ascontiguousarray(self.table_local[:, :3, 3]),
+                np.ascontiguousarray(self.table_half),
+                float(self.table_top),
+                SAT_EPS,
+            )
+            object.__setattr__(self, "_kernel_args", args)
+        return self._kernel_args
+
     def arm_world(self, cell: Cell, q_arm: np.ndarray) -> Boxes:
         """Arm boxes in the world for arm configurations ``(..., 6)``: batch ``(..., Ba)``."""
         frames = arm_link_frames(cell.arm, q_arm)[..., self.arm_link_index, :, :]
@@ -152,13 +180,21 @@ class CellBoxes:
         return Boxes(center, rot, np.broadcast_to(self.table_half, center.shape))
 
 
-def configurations_collide(cell: Cell, q: ArrayLike, boxes: CellBoxes | None = None) -> np.ndarray:
+def configurations_collide(
+    cell: Cell, q: ArrayLike, boxes: CellBoxes | None = None, *, backend: str = "numba"
+) -> np.ndarray:
     """True where a configuration ``(..., 7)`` (table first) has an arm box overlapping a table box.
 
     Returns ``(...)`` bool.
     """
     q = np.asarray(q, dtype=float)
     boxes = boxes or CellBoxes.of(cell)
+    _check_backend(backend)
+    if backend == "numba":
+        from planners.collision_kernel import configurations_collide_kernel
+
+        flat = np.ascontiguousarray(q.reshape(-1, 7))
+        return configurations_collide_kernel(flat, *boxes.kernel_args(cell)).reshape(q.shape[:-1])
     arm = boxes.arm_world(cell, q[..., 1:])  # (..., Ba)
     table = boxes.table_world(q[..., 0])  # (..., Bt)
     a = Boxes(arm.center[..., :, None, :], arm.rotation[..., :, None, :, :], arm.half[..., :, None, :])
@@ -205,19 +241,45 @@ def moves_collide(
     step: float = MOVE_STEP,
     boxes: CellBoxes | None = None,
     chunk: int = 200_000,
+    coarse_stride: int = 8,
+    backend: str = "numba",
 ) -> np.ndarray:
     """True for each move ``q_a[m] -> q_b[m]`` (shapes ``(M, 7)``) that collides somewhere.
 
-    Every sample of every move is posed and tested in batches of at most ``chunk`` samples.
+    The verdict is the definition's (every 1-degree sample); the order of work is coarse to fine:
+    first every ``coarse_stride``-th sample of every move, then the remaining samples of the
+    moves not yet found colliding. Colliding moves, the common case in a search, thus cost a
+    fraction of their samples.
     """
     boxes = boxes or CellBoxes.of(cell)
+    _check_backend(backend)
+    if backend == "numba":
+        from planners.collision_kernel import moves_collide_kernel
+
+        q_a = np.ascontiguousarray(np.atleast_2d(np.asarray(q_a, dtype=float)))
+        q_b = np.ascontiguousarray(np.atleast_2d(np.asarray(q_b, dtype=float)))
+        n = move_sample_counts(q_a, q_b, step).astype(np.int64)
+        return moves_collide_kernel(q_a, q_b, n, coarse_stride, *boxes.kernel_args(cell))
     samples, starts = sample_moves(q_a, q_b, step)
-    hit = np.empty(len(samples), dtype=bool)
-    for lo in range(0, len(samples), chunk):
-        hit[lo : lo + chunk] = configurations_collide(cell, samples[lo : lo + chunk], boxes)
     if len(starts) == 0:
         return np.zeros(0, dtype=bool)
-    return np.logical_or.reduceat(hit, starts)
+    counts = np.diff(np.r_[starts, len(samples)])
+    owner = np.repeat(np.arange(len(starts)), counts)
+    local = np.arange(len(samples)) - starts[owner]
+    coarse = (local % coarse_stride == 0) | (local == counts[owner] - 1)
+    hit_move = np.zeros(len(starts), dtype=bool)
+    for level in (coarse, ~coarse):
+        todo = np.flatnonzero(level & ~hit_move[owner])
+        for lo in range(0, len(todo), chunk):
+            idx = todo[lo : lo + chunk]
+            hit = configurations_collide(cell, samples[idx], boxes, backend="numpy")
+            hit_move[owner[idx[hit]]] = True
+    return hit_move
+
+
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown collision backend {backend!r}; known: {BACKENDS}")
 
 
 class FCLChecker:

@@ -77,7 +77,7 @@ class SearchGraph:
     branch_rank: list[np.ndarray] = field(init=False)
     checks: int = field(init=False, default=0)
     _boxes: CellBoxes = field(init=False)
-    _verdicts: dict[tuple[int, int, int, int], bool] = field(init=False, default_factory=dict)
+    _state: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
     _costs: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -126,25 +126,49 @@ class SearchGraph:
             )
         return self._costs[key]
 
-    def collides(self, goal_a: int, idx_a: np.ndarray, goal_b: int, idx_b: np.ndarray) -> np.ndarray:
-        """Collision verdict of moves ``vertex(goal_a, idx_a[m]) -> vertex(goal_b, idx_b[m])``.
+    def state(self, goal_a: int, goal_b: int) -> np.ndarray:
+        """``(V_a, V_b)`` int8 verdicts of the moves between two goals' vertices.
 
-        Verdicts are cached per vertex pair; only unknown moves are checked, in one batch.
+        0 = not checked yet, 1 = collision-free, 2 = colliding. Shared by every search on this
+        graph, so no move is ever checked twice.
         """
-        idx_a, idx_b = np.atleast_1d(idx_a), np.atleast_1d(idx_b)
-        keys = [(goal_a, int(i), goal_b, int(j)) for i, j in zip(idx_a, idx_b, strict=True)]
-        unknown = [m for m, k in enumerate(keys) if k not in self._verdicts]
-        if unknown:
-            qa = self.vertices(goal_a)[idx_a[unknown]]
-            qb = self.vertices(goal_b)[idx_b[unknown]]
-            hit = moves_collide(self.cell, qa, qb, boxes=self._boxes)
-            self.checks += len(unknown)
-            for m, h in zip(unknown, hit, strict=True):
-                self._verdicts[keys[m]] = bool(h)
-                # A move's straight line is the same both ways.
-                k = keys[m]
-                self._verdicts[(k[2], k[3], k[0], k[1])] = bool(h)
-        return np.array([self._verdicts[k] for k in keys], dtype=bool)
+        key = (goal_a, goal_b)
+        if key not in self._state:
+            m = np.zeros((len(self.vertices(goal_a)), len(self.vertices(goal_b))), dtype=np.int8)
+            self._state[key] = m
+            self._state[(goal_b, goal_a)] = m.T  # a straight move is the same both ways: one buffer
+        return self._state[key]
+
+    def check(self, requests: Sequence[tuple[int, int, np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+        """Collision verdicts for batches of moves ``(goal_a, goal_b, idx_a, idx_b)``.
+
+        Returns, per request, a bool array (True = collides). Moves not checked before are
+        checked together in one call of :func:`planners.collision.moves_collide`.
+        """
+        pending_a, pending_b, where = [], [], []
+        for r, (ga, gb, ia, ib) in enumerate(requests):
+            ia, ib = np.atleast_1d(ia), np.atleast_1d(ib)
+            st = self.state(ga, gb)[ia, ib]
+            todo = np.flatnonzero(st == 0)
+            if len(todo):
+                # Each unknown pair once, even if a request repeats it.
+                pairs = np.unique(np.stack([ia[todo], ib[todo]], axis=1), axis=0)
+                pending_a.append(self.vertices(ga)[pairs[:, 0]])
+                pending_b.append(self.vertices(gb)[pairs[:, 1]])
+                where.append((r, pairs))
+        if pending_a:
+            hit = moves_collide(self.cell, np.concatenate(pending_a), np.concatenate(pending_b), boxes=self._boxes)
+            self.checks += len(hit)
+            lo = 0
+            for r, pairs in where:
+                ga, gb = requests[r][0], requests[r][1]
+                self.state(ga, gb)[pairs[:, 0], pairs[:, 1]] = np.where(hit[lo : lo + len(pairs)], 2, 1)
+                lo += len(pairs)
+        return [self.state(ga, gb)[np.atleast_1d(ia), np.atleast_1d(ib)] == 2 for ga, gb, ia, ib in requests]
+
+    def collides(self, goal_a: int, idx_a: np.ndarray, goal_b: int, idx_b: np.ndarray) -> np.ndarray:
+        """Collision verdicts of moves ``vertex(goal_a, idx_a[m]) -> vertex(goal_b, idx_b[m])``."""
+        return self.check([(goal_a, goal_b, idx_a, idx_b)])[0]
 
     def path_of(self, goals: Sequence[int], vertices: Sequence[int]) -> np.ndarray:
         """``(len, 7)`` configurations of a vertex sequence."""
@@ -195,15 +219,36 @@ def greedy_search(
 
 
 def dijkstra_search(
-    graph: SearchGraph, order: Sequence[int], selections: Sequence[np.ndarray], *, max_rounds: int = 100_000
+    graph: SearchGraph,
+    order: Sequence[int],
+    selections: Sequence[np.ndarray],
+    *,
+    expand: int = 64,
+    upper_bound: float = np.inf,
+    max_rounds: int = 100_000,
 ) -> SearchResult:
     """DM: exact shortest collision-free path over the layered graph, lazy collision checks.
 
-    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``.
+    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. Each round solves
+    the stage-wise recursion ``C^s_l = min_n (c^s(n, l) + C^{s-1}_n)`` over the edges not known
+    to collide, backtracks the shortest path and checks its edges. In a stage whose path edge
+    collides, the unchecked edges most likely to be next (smallest forward + edge + backward
+    cost, at most ``expand``, doubling each time the stage collides again, and never above
+    ``upper_bound``, e.g. a known feasible T) are checked in the same batch. Colliding edges are
+    removed and the round repeats. The answer is exact and does not depend on ``expand``: only
+    edges that really collide are removed, and the returned path is checked edge by edge.
     """
     goals, sel = _stages(order, selections)
     n_stages = len(goals)
-    weights = [graph.cost_matrix(goals[s], goals[s + 1])[np.ix_(sel[s], sel[s + 1])].copy() for s in range(n_stages - 1)]
+    weights, states = [], []
+    for s in range(n_stages - 1):
+        ix = np.ix_(sel[s], sel[s + 1])
+        w = graph.cost_matrix(goals[s], goals[s + 1])[ix].copy()
+        st = graph.state(goals[s], goals[s + 1])[ix]
+        w[st == 2] = np.inf
+        weights.append(w)
+        states.append(st)
+    budget = [expand] * (n_stages - 1)
     dist: list[np.ndarray] = [np.zeros(1)] + [np.empty(0)] * (n_stages - 1)
     pred: list[np.ndarray] = [np.zeros(1, dtype=int)] + [np.empty(0, dtype=int)] * (n_stages - 1)
     dirty = 0
@@ -213,21 +258,40 @@ def dijkstra_search(
             pred[s + 1] = np.argmin(total, axis=0)
             dist[s + 1] = total[pred[s + 1], np.arange(total.shape[1])]
         if not np.isfinite(dist[-1][0]):
-            failed = next(s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()) if not all(
-                np.isfinite(d).any() for d in dist
-            ) else n_stages - 1
-            return SearchResult(path=None, vertices=None, working_time=np.inf, failed_stage=failed, lazy_rounds=rounds)
+            failed = next((s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()), n_stages - 1)
+            return SearchResult(None, None, np.inf, failed_stage=failed, lazy_rounds=rounds)
         local = [0] * n_stages
         for s in range(n_stages - 1, 0, -1):
             local[s - 1] = int(pred[s][local[s]])
-        bad = []
-        for s in range(n_stages - 1):
-            i, j = local[s], local[s + 1]
-            if graph.collides(goals[s], sel[s][i : i + 1], goals[s + 1], sel[s + 1][j : j + 1])[0]:
-                bad.append((s, i, j))
-        if not bad:
+        requests = [
+            (goals[s], goals[s + 1], sel[s][local[s] : local[s] + 1], sel[s + 1][local[s + 1] : local[s + 1] + 1])
+            for s in range(n_stages - 1)
+        ]
+        path_hit = [h[0] for h in graph.check(requests)]
+        if not any(path_hit):
             return _finish(graph, goals, [int(sel[s][local[s]]) for s in range(n_stages)], rounds)
-        for s, i, j in bad:
+        # Backward costs-to-go, for ranking the edges of the stages that collided.
+        back = [np.empty(0)] * n_stages
+        back[-1] = np.zeros(1)
+        for s in range(n_stages - 2, -1, -1):
+            back[s] = np.min(weights[s] + back[s + 1][None, :], axis=1)
+        bad_stages = [s for s in range(n_stages - 1) if path_hit[s]]
+        expansion = []
+        for s in bad_stages:
+            i, j = local[s], local[s + 1]
             weights[s][i, j] = np.inf
-        dirty = min(s for s, _, _ in bad)
+            f = dist[s][:, None] + weights[s] + back[s + 1][None, :]
+            f[states[s] != 0] = np.inf
+            f[f > upper_bound] = np.inf
+            k = min(budget[s], f.size)
+            flat = np.argpartition(f.ravel(), k - 1)[:k] if k < f.size else np.arange(f.size)
+            flat = flat[np.isfinite(f.ravel()[flat])]
+            budget[s] = min(2 * budget[s], 1 << 14)
+            if len(flat):
+                ii, jj = np.unravel_index(flat, f.shape)
+                expansion.append((s, ii, jj))
+        hits = graph.check([(goals[s], goals[s + 1], sel[s][ii], sel[s + 1][jj]) for s, ii, jj in expansion])
+        for (s, ii, jj), h in zip(expansion, hits, strict=True):
+            weights[s][ii[h], jj[h]] = np.inf
+        dirty = min(bad_stages)
     raise RuntimeError(f"DM did not converge in {max_rounds} rounds")

@@ -143,3 +143,20 @@ def test_moves_agree_with_fcl(cell, rng):
     ours = moves_collide(cell, qa, qb)
     np.testing.assert_array_equal(ours, [checker.move_collides(a, b) for a, b in zip(qa, qb, strict=True)])
     assert 0 < ours.sum() < len(ours)
+
+
+def test_numba_and_numpy_backends_agree(cell, rng):
+    boxes = CellBoxes.of(cell)
+    q = rng.uniform(cell.lower, cell.upper, size=(20_000, 7))
+    fast = configurations_collide(cell, q, boxes)
+    plain = configurations_collide(cell, q, boxes, backend="numpy")
+    np.testing.assert_array_equal(fast, plain)
+    qa = rng.uniform(cell.lower, cell.upper, size=(400, 7))
+    qb = rng.uniform(cell.lower, cell.upper, size=(400, 7))
+    for stride in (1, 8):
+        np.testing.assert_array_equal(
+            moves_collide(cell, qa, qb, boxes=boxes, coarse_stride=stride),
+            moves_collide(cell, qa, qb, boxes=boxes, backend="numpy", coarse_stride=stride),
+        )
+    with pytest.raises(ValueError, match="backend"):
+        configurations_collide(cell, q[:2], boxes, backend="cuda")

@@ -1,0 +1,167 @@
+"""Compiled collision kernels (numba): the same test as :mod:`planners.collision`, per sample.
+
+The numpy path poses every box of every sample and runs the separating-axis test on all pairs;
+this kernel walks each move's samples coarse to fine and stops at the first overlapping pair,
+so a colliding move costs a few samples and a free move costs FK plus 15-axis tests without
+temporary arrays. Same definition, same math (OPW chain of :func:`planners.kinematics.arm_link_frames`,
+Gottschalk's 15 axes with the same epsilon); tests check that the verdicts agree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["configurations_collide_kernel", "moves_collide_kernel"]
+
+
+@njit(cache=True, inline="always")
+def _matvec(R, v0, v1, v2):
+    return (
+        R[0, 0] * v0 + R[0, 1] * v1 + R[0, 2] * v2,
+        R[1, 0] * v0 + R[1, 1] * v1 + R[1, 2] * v2,
+        R[2, 0] * v0 + R[2, 1] * v1 + R[2, 2] * v2,
+    )
+
+
+@njit(cache=True)
+def _overlap(ca, Ra, ha, cb, Rb, hb, eps):
+    """Separating-axis test of two boxes: centres (3,), rotations (3, 3), half sizes (3,)."""
+    R = np.empty((3, 3))
+    AbsR = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
+            AbsR[i, j] = abs(R[i, j]) + eps
+    d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
+    t = np.empty(3)
+    for i in range(3):
+        t[i] = Ra[0, i] * d0 + Ra[1, i] * d1 + Ra[2, i] * d2
+    for i in range(3):
+        rb = AbsR[i, 0] * hb[0] + AbsR[i, 1] * hb[1] + AbsR[i, 2] * hb[2]
+        if abs(t[i]) > ha[i] + rb:
+            return False
+    for j in range(3):
+        ra = AbsR[0, j] * ha[0] + AbsR[1, j] * ha[1] + AbsR[2, j] * ha[2]
+        if abs(t[0] * R[0, j] + t[1] * R[1, j] + t[2] * R[2, j]) > ra + hb[j]:
+            return False
+    for i in range(3):
+        i1 = (i + 1) % 3
+        i2 = (i + 2) % 3
+        for j in range(3):
+            j1 = (j + 1) % 3
+            j2 = (j + 2) % 3
+            ra = ha[i1] * AbsR[i2, j] + ha[i2] * AbsR[i1, j]
+            rb = hb[j1] * AbsR[i, j2] + hb[j2] * AbsR[i, j1]
+            if abs(t[i2] * R[i1, j] - t[i1] * R[i2, j]) > ra + rb:
+                return False
+    return True
+
+
+@njit(cache=True)
+def _rot_mul(A, axis, angle, out):
+    """out = A @ R_axis(angle) for axis 1 (y) or 2 (z)."""
+    c = np.cos(angle)
+    s = np.sin(angle)
+    for i in range(3):
+        a0, a1, a2 = A[i, 0], A[i, 1], A[i, 2]
+        if axis == 2:
+            out[i, 0] = a0 * c + a1 * s
+            out[i, 1] = -a0 * s + a1 * c
+            out[i, 2] = a2
+        else:
+            out[i, 0] = a0 * c - a2 * s
+            out[i, 1] = a1
+            out[i, 2] = a0 * s + a2 * c
+
+
+@njit(cache=True)
+def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+    a1, a2, b, c1, c2, c3, c4, tool = opw[0], opw[1], opw[2], opw[3], opw[4], opw[5], opw[6], opw[7]
+    t = np.empty(6)
+    for k in range(6):
+        t[k] = q[k + 1] - offsets[k]
+    # Link frames in the base: rotations Rl[k] and origins pl[k], k over ARM_LINKS.
+    Rl = np.zeros((8, 3, 3))
+    pl = np.zeros((8, 3))
+    for i in range(3):
+        Rl[0, i, i] = 1.0
+    _rot_mul(Rl[0], 2, t[0], Rl[1])
+    x, y, z = _matvec(Rl[1], a1, b, c1)
+    pl[2, 0], pl[2, 1], pl[2, 2] = x, y, z
+    _rot_mul(Rl[1], 1, t[1], Rl[2])
+    x, y, z = _matvec(Rl[2], 0.0, 0.0, c2)
+    pl[3, 0], pl[3, 1], pl[3, 2] = pl[2, 0] + x, pl[2, 1] + y, pl[2, 2] + z
+    _rot_mul(Rl[2], 1, t[2], Rl[3])
+    x, y, z = _matvec(Rl[3], a2, 0.0, c3)
+    pl[4, 0], pl[4, 1], pl[4, 2] = pl[3, 0] + x, pl[3, 1] + y, pl[3, 2] + z
+    _rot_mul(Rl[3], 2, t[3], Rl[4])
+    pl[5] = pl[4]
+    _rot_mul(Rl[4], 1, t[4], Rl[5])
+    x, y, z = _matvec(Rl[5], 0.0, 0.0, c4)
+    pl[6, 0], pl[6, 1], pl[6, 2] = pl[5, 0] + x, pl[5, 1] + y, pl[5, 2] + z
+    _rot_mul(Rl[5], 2, t[5], Rl[6])
+    Rl[7] = Rl[6]
+    x, y, z = _matvec(Rl[6], 0.0, 0.0, tool)
+    pl[7, 0], pl[7, 1], pl[7, 2] = pl[6, 0] + x, pl[6, 1] + y, pl[6, 2] + z
+    # Table boxes in the world.
+    ct = np.cos(q[0])
+    st = np.sin(q[0])
+    n_tab = tab_c.shape[0]
+    Rt = np.zeros((3, 3))
+    Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
+    tc = np.empty((n_tab, 3))
+    for k in range(n_tab):
+        tc[k, 0] = ct * tab_c[k, 0] - st * tab_c[k, 1]
+        tc[k, 1] = st * tab_c[k, 0] + ct * tab_c[k, 1]
+        tc[k, 2] = tab_c[k, 2] + top
+    Rw = np.empty((3, 3))
+    cw = np.empty(3)
+    for m in range(link_idx.shape[0]):
+        k = link_idx[m]
+        R = Rl[k]
+        for i in range(3):
+            for j in range(3):
+                Rw[i, j] = Rwb[i, 0] * R[0, j] + Rwb[i, 1] * R[1, j] + Rwb[i, 2] * R[2, j]
+        x, y, z = _matvec(R, arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])
+        x, y, z = x + pl[k, 0], y + pl[k, 1], z + pl[k, 2]
+        wx, wy, wz = _matvec(Rwb, x, y, z)
+        cw[0], cw[1], cw[2] = wx + pwb[0], wy + pwb[1], wz + pwb[2]
+        for n in range(n_tab):
+            if _overlap(cw, Rw, arm_h[m], tc[n], Rt, tab_h[n], eps):
+                return True
+    return False
+
+
+@njit(cache=True, parallel=True)
+def configurations_collide_kernel(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+    """Verdict per configuration ``q`` ``(n, 7)``: True if an arm box overlaps a table box."""
+    out = np.zeros(q.shape[0], dtype=np.bool_)
+    for i in prange(q.shape[0]):
+        out[i] = _config_collides(q[i], opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+    """Verdict per move ``qa[m] -> qb[m]`` sampled at ``n[m] + 1`` points, coarse to fine."""
+    out = np.zeros(qa.shape[0], dtype=np.bool_)
+    for m in prange(qa.shape[0]):
+        q = np.empty(7)
+        nm = n[m]
+        hit = False
+        for level in range(2):
+            for i in range(nm + 1):
+                coarse = (i % stride == 0) or (i == nm)
+                if coarse != (level == 0):
+                    continue
+                frac = i / nm
+                for k in range(7):
+                    q[k] = qa[m, k] + frac * (qb[m, k] - qa[m, k])
+                if _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+                    hit = True
+                    break
+            if hit:
+                break
+        out[m] = hit
+    return out
