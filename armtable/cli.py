@@ -98,6 +98,56 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from planners.fileio import write_json
+    from planners.solver import METHODS, Solver, SolverOptions, stderr_progress
+
+    if args.method not in METHODS:
+        raise InputError("<command line>", "--method", f"unknown method {args.method!r}; known: {list(METHODS)}")
+    if not args.time_limit > 0:
+        raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
+    instance = resolve_instance(args.instance)
+    options = SolverOptions(
+        method=args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
+        max_orders=args.max_orders,
+    )  # fmt: skip
+    stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
+    solution = Solver(instance, options).solve(progress=None if args.quiet else stderr_progress)
+    if not solution.feasible:
+        failed = solution.stats.get("failed_moves", {})
+        listing = ", ".join(f"{k} ({v}x)" for k, v in failed.items()) or "none recorded"
+        print(
+            f"armtable: no collision-free path in {solution.stats['orders_tried']} orders; "
+            f"moves with no collision-free option: {listing}",
+            file=sys.stderr,
+        )
+        return 3
+    write_json(args.out, solution.to_dict())
+    stats = solution.stats
+    print(
+        f"{instance.name} {args.method}: T = {solution.working_time:.4f} s, calc {solution.calc_time:.1f} s, "
+        f"{stats['orders_tried']} orders ({stats['orders_infeasible']} infeasible)"
+        f"{', interrupted' if stats['interrupted'] else ''} -> {args.out}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from planners.fileio import read_json
+    from planners.verify import verify_solution
+
+    instance = resolve_instance(args.instance)
+    verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision)
+    if verdict.valid:
+        print(f"valid: {instance.name}, T = {verdict.working_time:.4f} s")
+        return 0
+    print(f"invalid: {len(verdict.errors)} problem(s)")
+    for e in verdict.errors:
+        print(f"  {e}")
+    return 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armtable`` command."""
     parser = argparse.ArgumentParser(prog="armtable", description=__doc__.split("\n")[0])
@@ -121,11 +171,32 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
     i.add_argument("--step-deg", type=float, default=5.0, help="table angle step in degrees (default 5)")
     i.set_defaults(func=_cmd_info)
+
+    so = sub.add_parser("solve", help="order the goals and plan table angles and arm configurations")
+    so.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    so.add_argument("--method", default="rs_dm1", help="gm, dm, rs_gm1, rs_dm1, rs_gm2, rs_dm2 (default rs_dm1)")
+    so.add_argument("--time-limit", type=float, default=1200.0, help="calculation-time limit in s (default 1200)")
+    so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")
+    so.add_argument("--one-branch", action="store_true", help="one IK branch per table angle (the paper's setting)")
+    so.add_argument("--max-orders", type=int, help="stop after this many goal orders")
+    so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
+    so.add_argument("--out", required=True, help="solution JSON file to write")
+    so.set_defaults(func=_cmd_solve)
+
+    v = sub.add_parser("verify", help="check a solution independently (python-fcl collisions, FK, limits, T)")
+    v.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    v.add_argument("solution", help="solution JSON file")
+    v.add_argument("--no-collision", action="store_true", help="skip the collision check (fast)")
+    v.set_defaults(func=_cmd_verify)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 ok, 2 bad input, 130 interrupted)."""
+    """Run the command line; returns the exit code.
+
+    0 ok; 1 ``verify`` found the solution invalid; 2 bad input; 3 ``solve`` found no
+    collision-free path; 130 interrupted outside the solver (the solver itself keeps its best).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -9,8 +9,8 @@ joint-space move; its weight is eq. (3) with the table as joint 0::
 and it is usable only if the move is collision-free (:mod:`planners.collision`).
 
 - :func:`greedy_search` (GM): stage by stage, the cheapest collision-free move from the vertex
-  chosen so far. At the last goal only vertices with a collision-free move home are eligible,
-  so GM does not walk into a dead end it could see one step ahead.
+  chosen so far. At the last goal only vertices with a collision-free move home are eligible;
+  at a dead end GM backtracks (depth first, bounded).
 - :func:`dijkstra_search` (DM): the exact shortest collision-free path through the layered
   graph, by stage-wise dynamic programming with backtracking. Collisions are checked lazily:
   solve without the unchecked edges' verdicts, check the edges of the shortest path, drop those
@@ -50,6 +50,7 @@ class SearchResult:
     ``path`` is ``(N + 2, 7)``: home, each goal's configuration, home (rad). ``vertices[s]`` is
     the vertex index (into :meth:`SearchGraph.vertices` of the s-th goal). ``failed_stage`` is the
     first stage (1..N+1) that no collision-free move could reach, when ``path`` is None.
+    ``lazy_rounds`` counts DM's rounds of lazy collision checking, or GM's backtracks.
     """
 
     path: np.ndarray | None
@@ -188,34 +189,63 @@ def _finish(graph: SearchGraph, goals: list[int], chosen: list[int], rounds: int
 
 
 def greedy_search(
-    graph: SearchGraph, order: Sequence[int], selections: Sequence[np.ndarray], *, batch: int = 8
+    graph: SearchGraph,
+    order: Sequence[int],
+    selections: Sequence[np.ndarray],
+    *,
+    batch: int = 8,
+    max_backtracks: int | None = None,
 ) -> SearchResult:
     """GM: greedy nearest neighbour over the layered graph.
 
-    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. Candidates are tried
-    in increasing move time (ties by vertex index), ``batch`` at a time.
+    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. At each stage the
+    candidates are tried in increasing move time from the vertex chosen so far (ties by vertex
+    index), ``batch`` at a time, and the first collision-free one is taken; at the last goal the
+    candidate must also have a collision-free move home. If a stage has no collision-free
+    candidate at all (a dead end the paper leaves open), GM backtracks to the previous stage and
+    takes its next-best candidate, depth first, at most ``max_backtracks`` times (default
+    ``10 * N``); without dead ends it is exactly the paper's GM.
     """
     goals, sel = _stages(order, selections)
+    n_stages = len(goals)
+    budget = 10 * len(order) if max_backtracks is None else max_backtracks
     chosen = [0]
-    for s in range(1, len(goals)):
-        prev_goal, prev_v = goals[s - 1], chosen[-1]
-        costs = graph.cost_matrix(prev_goal, goals[s])[prev_v, sel[s]]
-        ranked = sel[s][np.argsort(costs, kind="stable")]
+    ranked: list[np.ndarray] = [np.zeros(1, dtype=int)]
+    cursor: list[int] = [1]
+    backtracks = 0
+    failed_stage = None
+    while len(chosen) < n_stages:
+        s = len(chosen)
+        if len(ranked) <= s:  # entering stage s from chosen[-1]
+            costs = graph.cost_matrix(goals[s - 1], goals[s])[chosen[-1], sel[s]]
+            ranked.append(sel[s][np.argsort(costs, kind="stable")])
+            cursor.append(0)
         pick = None
-        for lo in range(0, len(ranked), batch):
-            chunk = ranked[lo : lo + batch]
-            free = ~graph.collides(prev_goal, np.full(len(chunk), prev_v), goals[s], chunk)
-            if s == len(goals) - 2:  # last goal: it must also have a way home
+        cands = ranked[s]
+        while pick is None and cursor[s] < len(cands):
+            chunk = cands[cursor[s] : cursor[s] + batch]
+            free = ~graph.collides(goals[s - 1], np.full(len(chunk), chosen[-1]), goals[s], chunk)
+            if s == n_stages - 2:  # last goal: it must also have a way home
                 ok = np.flatnonzero(free)
                 if len(ok):
                     free[ok] &= ~graph.collides(goals[s], chunk[ok], HOME, np.zeros(len(ok), dtype=int))
             if free.any():
-                pick = int(chunk[np.argmax(free)])
-                break
-        if pick is None:
-            return SearchResult(path=None, vertices=None, working_time=np.inf, failed_stage=s)
-        chosen.append(pick)
-    return _finish(graph, goals, chosen, 0)
+                k = int(np.argmax(free))
+                pick = int(chunk[k])
+                cursor[s] += k + 1
+            else:
+                cursor[s] += len(chunk)
+        if pick is not None:
+            chosen.append(pick)
+            continue
+        failed_stage = s if failed_stage is None else failed_stage
+        if s == 1 or backtracks >= budget:
+            return SearchResult(None, None, np.inf, failed_stage=failed_stage, lazy_rounds=backtracks)
+        backtracks += 1
+        ranked.pop()
+        cursor.pop()
+        chosen.pop()
+    return _finish(graph, goals, chosen, backtracks)
 
 
 def dijkstra_search(

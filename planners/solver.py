@@ -1,0 +1,282 @@
+"""The paper's whole pipeline (Fig. 3): order the goals, search configurations, try new orders.
+
+1. Goals are clustered by workpiece face; the clusters are ordered by 2-opt on their mean
+   vectors (the reference TSP); consecutive clusters are connected by the mean-vector rule;
+   goals inside a cluster are ordered by LKH with fixed end points (:mod:`planners.ordering`).
+2. For that order, the configurations are found by one of the six methods of Table II
+   (:data:`METHODS`) over the layered graph (:mod:`planners.search`).
+3. New cluster orders are proposed by 2-opt (segment reversals of the cluster sequence) and
+   scored by their true working time T; the first improving one is taken and its
+   neighbourhood searched in turn, until no neighbour improves or the calculation-time limit is
+   reached. The limit is checked between orders.
+
+An order without a collision-free path is skipped and counted. Ctrl-C stops the loop and
+keeps the best solution so far.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planners.candidates import goal_candidates, table_angles
+from planners.instance import Instance
+from planners.kinematics import tcp_pose
+from planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
+from planners.search import SearchGraph, SearchResult, dijkstra_search, greedy_search
+from planners.transforms import invert_transform
+
+__all__ = [
+    "METHODS",
+    "SOLUTION_FORMAT",
+    "MethodSettings",
+    "Solution",
+    "Solver",
+    "SolverOptions",
+    "home_position_in_object",
+    "stderr_progress",
+]
+
+SOLUTION_FORMAT = "armtable-solution/1"
+
+
+@dataclass(frozen=True)
+class MethodSettings:
+    """One search method of Table II (angles in rad).
+
+    ``search``: ``"gm"`` or ``"dm"`` over table angles ``lower + l * step`` in the full range.
+    With ``rough_step`` set, the method is rough-to-smooth: first GM with ``rough_step`` over the
+    full range, then ``search`` with ``step`` within ``+-window`` of each goal's rough angle.
+    """
+
+    name: str
+    search: str
+    step: float
+    rough_step: float | None = None
+    window: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+_DEG = np.pi / 180.0
+#: The paper's six methods (Table II).
+METHODS: dict[str, MethodSettings] = {
+    "gm": MethodSettings("gm", "gm", 5 * _DEG),
+    "dm": MethodSettings("dm", "dm", 5 * _DEG),
+    "rs_gm1": MethodSettings("rs_gm1", "gm", 5 * _DEG, rough_step=30 * _DEG, window=90 * _DEG),
+    "rs_dm1": MethodSettings("rs_dm1", "dm", 5 * _DEG, rough_step=30 * _DEG, window=90 * _DEG),
+    "rs_gm2": MethodSettings("rs_gm2", "gm", 5 * _DEG, rough_step=60 * _DEG, window=90 * _DEG),
+    "rs_dm2": MethodSettings("rs_dm2", "dm", 5 * _DEG, rough_step=60 * _DEG, window=90 * _DEG),
+}
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Options of :class:`Solver`.
+
+    method : a key of :data:`METHODS`.
+    time_limit : calculation-time limit in seconds (the paper's 1200 s), checked between orders.
+    one_branch : keep one IK branch per table angle (the paper's setting; the branch with the
+        quickest move from home) instead of every branch.
+    seed : seed of LKH inside the clusters.
+    max_orders : stop after this many orders (None: no limit).
+    """
+
+    method: str = "rs_dm1"
+    time_limit: float = 1200.0
+    one_branch: bool = False
+    seed: int = 0
+    max_orders: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; known: {list(METHODS)}")
+        if not self.time_limit > 0:
+            raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
+
+
+@dataclass
+class Solution:
+    """A solved instance: the order (goal indices), the path ``(N + 2, 7)`` and statistics."""
+
+    instance: Instance
+    method: str
+    order: list[int] | None
+    path: np.ndarray | None
+    working_time: float
+    calc_time: float
+    settings: dict[str, Any]
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> bool:
+        return self.path is not None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form, format ``armtable-solution/1`` (radians, seconds)."""
+        if self.path is None or self.order is None:
+            raise ValueError("no feasible solution to write")
+        ids = self.instance.goal_ids()
+        return {
+            "format": SOLUTION_FORMAT,
+            "instance": self.instance.name,
+            "method": self.method,
+            "order": [ids[i] for i in self.order],
+            "path": [[float(x) for x in row] for row in self.path],
+            "at_goal": list(range(1, len(self.order) + 1)),
+            "working_time_s": float(self.working_time),
+            "calc_time_s": float(self.calc_time),
+            "settings": self.settings,
+            "stats": self.stats,
+        }
+
+
+def home_position_in_object(instance: Instance) -> np.ndarray:
+    """The home TCP position ``(3,)`` in the workpiece frame at the home table angle (m)."""
+    cell, home = instance.cell, np.asarray(instance.home)
+    world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, home[1:])
+    return (invert_transform(cell.table.world_from_object(home[0])) @ world_tcp)[:3, 3]
+
+
+class Solver:
+    """The pipeline of the module docstring for one instance.
+
+    The candidate configurations (IK x table angles x collision filter) are computed once, on
+    the method's fine grid, and shared by every order; so are the collision verdicts.
+    """
+
+    def __init__(self, instance: Instance, options: SolverOptions | None = None) -> None:
+        self.instance = instance
+        self.options = options or SolverOptions()
+        self.method = METHODS[self.options.method]
+        cell = instance.cell
+        self.angles = table_angles(cell.table.lower, cell.table.upper, self.method.step)
+        self.candidates = goal_candidates(cell, instance.goal_poses(), self.angles)
+        self.graph = SearchGraph(cell, np.asarray(instance.home), self.candidates)
+        if self.method.rough_step is not None:
+            ratio = self.method.rough_step / self.method.step
+            if abs(ratio - round(ratio)) > 1e-9:
+                raise ValueError("the rough step must be a multiple of the fine step")
+            self._rough_idx = np.arange(0, len(self.angles), round(ratio))
+        self.failures: Counter[str] = Counter()
+
+    # ------------------------------------------------------------------ one order
+    def _search(self, kind: str, order: Sequence[int], selections: list[np.ndarray], bound: float) -> SearchResult:
+        if kind == "gm":
+            return greedy_search(self.graph, order, selections)
+        return dijkstra_search(self.graph, order, selections, upper_bound=bound)
+
+    def solve_order(self, order: Sequence[int]) -> SearchResult:
+        """Configurations for a fixed goal order (goal indices) by the configured method."""
+        g, m, one = self.graph, self.method, self.options.one_branch
+        if m.rough_step is None:
+            selections = [g.select(i, one_branch=one) for i in order]
+            bound = np.inf
+            if m.search == "dm":
+                bound = greedy_search(g, order, selections).working_time
+            return self._search(m.search, order, selections, bound)
+        rough = greedy_search(g, order, [g.select(i, self._rough_idx, one) for i in order])
+        if rough.path is None:
+            return rough
+        selections = []
+        for s, goal in enumerate(order):
+            near = np.flatnonzero(np.abs(self.angles - rough.path[s + 1, 0]) <= m.window + 1e-9)
+            selections.append(g.select(goal, near, one))
+        # The rough path lies inside the windows, so it bounds the smooth search.
+        return self._search(m.search, order, selections, rough.working_time)
+
+    def order_for(self, cluster_order: Sequence[int]) -> np.ndarray:
+        """The goal order (indices) of a cluster order, by the paper's connecting rule and LKH."""
+        inst = self.instance
+        return clustered_order(
+            inst.goal_positions(), inst.faces(), home_position_in_object(inst), cluster_order=list(cluster_order),
+            seed=self.options.seed,
+        )  # fmt: skip
+
+    def _note_failure(self, order: Sequence[int], result: SearchResult) -> None:
+        ids = self.instance.goal_ids()
+        s = result.failed_stage or 0
+        src = "home" if s <= 1 else ids[order[s - 2]]
+        dst = "home" if s > len(order) else ids[order[s - 1]]
+        self.failures[f"{src} -> {dst}"] += 1
+
+    # ------------------------------------------------------------------ outer loop
+    def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
+        """Run the outer loop; returns the best solution (``path`` None if no order was feasible)."""
+        say = progress or (lambda msg: None)
+        start = time.perf_counter()
+        opts, inst = self.options, self.instance
+        clusters = cluster_by_face(inst.faces())
+        faces = list(clusters)
+        positions = inst.goal_positions()
+        means = np.array([positions[idx].mean(axis=0) for idx in clusters.values()])
+        current = order_clusters(means, home_position_in_object(inst))
+        best: tuple[float, list[int], list[int], SearchResult] | None = None
+        tried: set[tuple[int, ...]] = set()
+        infeasible = 0
+        interrupted = time_up = False
+
+        def evaluate(cluster_order: list[int]) -> SearchResult:
+            nonlocal best, infeasible
+            order = [int(i) for i in self.order_for(cluster_order)]
+            result = self.solve_order(order)
+            tried.add(tuple(cluster_order))
+            if result.path is None:
+                infeasible += 1
+                self._note_failure(order, result)
+            elif best is None or result.working_time < best[0] - 1e-12:
+                best = (result.working_time, cluster_order, order, result)
+            best_t = f"{best[0]:.4f} s" if best else "none"
+            t = f"{result.working_time:.4f} s" if result.path is not None else "no collision-free path"
+            sequence = "/".join(faces[c] for c in cluster_order)
+            say(f"[{time.perf_counter() - start:7.1f} s] order {len(tried)} {sequence}: T = {t}; best {best_t}")
+            return result
+
+        try:
+            evaluate(current)
+            improved = True
+            while improved:
+                improved = False
+                for neighbour in two_opt_neighbours(best[1] if best else current):
+                    if time.perf_counter() - start > opts.time_limit:
+                        time_up = True
+                        break
+                    if opts.max_orders is not None and len(tried) >= opts.max_orders:
+                        break
+                    if tuple(neighbour) in tried:
+                        continue
+                    before = best[0] if best else np.inf
+                    evaluate(list(neighbour))
+                    if best is not None and best[0] < before - 1e-12:
+                        improved = True
+                        break
+        except KeyboardInterrupt:
+            interrupted = True
+            say("interrupted: keeping the best solution so far")
+        calc_time = time.perf_counter() - start
+        stats: dict[str, Any] = {
+            "orders_tried": len(tried),
+            "orders_infeasible": infeasible,
+            "collision_checks": self.graph.checks,
+            "interrupted": interrupted,
+            "time_limit_reached": time_up,
+            "vertices_per_goal_mean": float(self.candidates.counts_per_goal().mean()),
+        }
+        settings = {**self.method.to_dict(), **asdict(opts)}
+        if best is None:
+            stats["failed_moves"] = dict(self.failures.most_common())
+            return Solution(inst, opts.method, None, None, np.inf, calc_time, settings, stats)
+        stats["cluster_order"] = [faces[c] for c in best[1]]
+        return Solution(inst, opts.method, best[2], best[3].path, best[0], calc_time, settings, stats)
+
+
+def stderr_progress(message: str) -> None:
+    """Progress printer for the CLI: one line per order on stderr."""
+    print(message, file=sys.stderr, flush=True)

@@ -1,0 +1,118 @@
+"""The one validity check of a solution, independent of the search that produced it.
+
+Shared by ``armtable verify``, the tests and the Gymnasium environments. A solution (its JSON
+form, format ``armtable-solution/1``) is valid for an instance when:
+
+- ``order`` is a permutation of the instance's goal ids;
+- ``path`` starts and ends at the home configuration and every row is inside the joint limits;
+- ``at_goal`` names, for each goal of ``order``, a path row (increasing) whose TCP lies on that
+  goal's pose: within 1 mm and 0.5 degree, FK of the arm against the goal carried by the table;
+- every move between consecutive rows is collision-free by python-fcl (not the planner's own
+  SAT), sampled at 1 degree as :mod:`planners.collision` defines;
+- ``working_time_s`` equals T recomputed from the path (eq. 1 with eq. 3).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planners.collision import MOVE_STEP, FCLChecker
+from planners.instance import Instance
+from planners.kinematics import tcp_pose
+from planners.search import move_cost
+
+__all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "verify_solution"]
+
+#: TCP position tolerance at a goal (m).
+POSITION_TOLERANCE = 1e-3
+#: TCP orientation tolerance at a goal (rad): 0.5 degree.
+ROTATION_TOLERANCE = float(np.deg2rad(0.5))
+_SOLUTION_FORMAT = "armtable-solution/1"
+
+
+@dataclass
+class Verdict:
+    """Result of :func:`verify_solution`: valid or not, every reason, and T recomputed (s)."""
+
+    valid: bool
+    errors: list[str] = field(default_factory=list)
+    working_time: float = float("nan")
+
+
+def path_working_time(instance: Instance, path: np.ndarray) -> float:
+    """T of a path ``(R, 7)``: the sum of eq. (3) over consecutive rows (s)."""
+    path = np.asarray(path, dtype=float)
+    return float(np.sum(move_cost(path[:-1], path[1:], instance.cell.max_speed)))
+
+
+def verify_solution(
+    instance: Instance, solution: dict[str, Any], *, check_collisions: bool = True, step: float = MOVE_STEP
+) -> Verdict:
+    """Check ``solution`` (JSON form) against ``instance``; see the module docstring."""
+    errors: list[str] = []
+    if not isinstance(solution, dict):
+        return Verdict(False, ["solution: expected a JSON object"])
+    if solution.get("format") != _SOLUTION_FORMAT:
+        errors.append(f"format: expected {_SOLUTION_FORMAT!r}, got {solution.get('format')!r}")
+    missing = [k for k in ("order", "path", "at_goal", "working_time_s") if k not in solution]
+    if missing:
+        return Verdict(False, [*errors, f"missing fields: {', '.join(missing)}"])
+    if solution.get("instance") not in (None, instance.name):
+        errors.append(f"instance: solution is for {solution.get('instance')!r}, not {instance.name!r}")
+
+    ids = instance.goal_ids()
+    order = solution["order"]
+    if not isinstance(order, list) or sorted(map(str, order)) != sorted(ids) or len(set(order)) != len(order):
+        errors.append("order: not a permutation of the instance's goal ids")
+        return Verdict(False, errors)
+    try:
+        path = np.array(solution["path"], dtype=float)
+        at_goal = np.array(solution["at_goal"], dtype=int)
+        claimed = float(solution["working_time_s"])
+    except (TypeError, ValueError) as e:
+        return Verdict(False, [*errors, f"path/at_goal/working_time_s: not numeric ({e})"])
+    if path.ndim != 2 or path.shape[1] != 7 or len(path) < len(ids) + 2:
+        return Verdict(False, [*errors, f"path: expected shape (>= {len(ids) + 2}, 7), got {path.shape}"])
+    if not np.all(np.isfinite(path)):
+        return Verdict(False, [*errors, "path: contains NaN or infinity"])
+    if at_goal.shape != (len(ids),) or np.any(np.diff(at_goal) <= 0) or at_goal[0] < 1 or at_goal[-1] > len(path) - 2:
+        errors.append("at_goal: expected one increasing row index in 1..len(path)-2 per goal")
+        return Verdict(False, errors)
+
+    cell = instance.cell
+    home = np.asarray(instance.home)
+    for end, row in (("first", path[0]), ("last", path[-1])):
+        if np.abs(row - home).max() > 1e-6:
+            errors.append(f"path: {end} row is not the home configuration")
+    below = path < cell.lower - 1e-9
+    above = path > cell.upper + 1e-9
+    for r, j in zip(*np.nonzero(below | above), strict=True):
+        errors.append(f"path[{r}]: joint {j} = {path[r, j]:.6f} rad is outside its limits")
+
+    poses = instance.goal_poses()
+    goal_index = {gid: i for i, gid in enumerate(ids)}
+    rows = path[at_goal]
+    world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, rows[:, 1:])
+    world_goal = cell.table.world_from_object(rows[:, 0]) @ poses[[goal_index[g] for g in order]]
+    pos_err = np.linalg.norm(world_tcp[:, :3, 3] - world_goal[:, :3, 3], axis=1)
+    rel = np.swapaxes(world_goal[:, :3, :3], -1, -2) @ world_tcp[:, :3, :3]
+    ang_err = np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
+    for k in np.flatnonzero((pos_err > POSITION_TOLERANCE) | (ang_err > ROTATION_TOLERANCE)):
+        errors.append(
+            f"goal {order[k]} (path[{at_goal[k]}]): TCP off the goal by {pos_err[k] * 1e3:.3f} mm,"
+            f" {np.rad2deg(ang_err[k]):.3f} deg"
+        )
+
+    if check_collisions:
+        checker = FCLChecker(cell)
+        for r in range(len(path) - 1):
+            if checker.move_collides(path[r], path[r + 1], step):
+                errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, 1 degree sampling)")
+
+    T = path_working_time(instance, path)
+    if not np.isclose(claimed, T, rtol=1e-9, atol=1e-9):
+        errors.append(f"working_time_s: claims {claimed:.9f} s, the path takes {T:.9f} s")
+    return Verdict(not errors, errors, T)
