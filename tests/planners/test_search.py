@@ -1,0 +1,120 @@
+"""GM and DM over the layered graph: DM equals brute force, DM <= GM, lazy checks change nothing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners.candidates import goal_candidates, table_angles
+from planners.generator import random_instance
+from planners.search import HOME, SearchGraph, dijkstra_search, greedy_search, move_cost
+
+
+def make_graph(instance, step_deg: float) -> SearchGraph:
+    cell = instance.cell
+    angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(step_deg))
+    return SearchGraph(cell, np.asarray(instance.home), goal_candidates(cell, instance.goal_poses(), angles))
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return random_instance(4, np.random.default_rng(3), faces=("top", "top", "+x", "+x"))
+
+
+@pytest.fixture(scope="module")
+def small():
+    return random_instance(8, np.random.default_rng(11))
+
+
+def brute_force(graph: SearchGraph, order, selections) -> float:
+    """Minimum T over every combination of vertices (the full tensor), with every move checked."""
+    goals = [HOME, *order, HOME]
+    sel = [np.zeros(1, dtype=int), *selections, np.zeros(1, dtype=int)]
+    n = len(goals)
+    total = np.zeros([len(x) for x in sel])
+    for s in range(n - 1):
+        ii, jj = np.meshgrid(sel[s], sel[s + 1], indexing="ij")
+        hit = graph.collides(goals[s], ii.ravel(), goals[s + 1], jj.ravel()).reshape(ii.shape)
+        w = np.where(hit, np.inf, graph.cost_matrix(goals[s], goals[s + 1])[np.ix_(sel[s], sel[s + 1])])
+        shape = [1] * n
+        shape[s], shape[s + 1] = w.shape
+        total = total + w.reshape(shape)
+    return float(total.min())
+
+
+@pytest.mark.parametrize("n_goals,one_branch,step", [(2, False, 30), (3, False, 30), (2, True, 5), (4, False, 45)])
+def test_dm_equals_brute_force(tiny, n_goals, one_branch, step):
+    graph = make_graph(tiny, step)
+    order = list(range(n_goals))
+    sel = [graph.select(g, one_branch=one_branch) for g in order]
+    assert all(len(s) > 1 for s in sel)
+    expected = brute_force(graph, order, sel)
+    fresh = make_graph(tiny, step)  # no verdicts cached: DM must find them lazily
+    result = dijkstra_search(fresh, order, sel)
+    assert np.isfinite(expected)
+    assert result.working_time == pytest.approx(expected, rel=1e-12)
+    # The returned path is what it claims: its T, its vertices, collision-free edges.
+    path = result.path
+    assert path.shape == (n_goals + 2, 7)
+    assert result.working_time == pytest.approx(np.sum(move_cost(path[:-1], path[1:], fresh.max_speed)))
+    goals = [HOME, *order, HOME]
+    verts = [0, *result.vertices, 0]
+    for s in range(len(goals) - 1):
+        assert not fresh.collides(goals[s], verts[s], goals[s + 1], verts[s + 1])[0]
+
+
+def test_dm_never_worse_than_gm_and_gm_is_greedy(small):
+    graph = make_graph(small, 10)
+    rng = np.random.default_rng(0)
+    compared = 0
+    for _ in range(6):
+        order = list(rng.permutation(small.n_goals))
+        sel = [graph.select(g) for g in order]
+        gm = greedy_search(graph, order, sel)
+        dm = dijkstra_search(graph, order, sel)
+        assert dm.working_time <= gm.working_time + 1e-12
+        if gm.path is not None and gm.lazy_rounds == 0:
+            compared += 1
+            # Without backtracking, each GM step is the cheapest collision-free move available.
+            goals = [HOME, *order]
+            verts = [0, *gm.vertices]
+            for s in range(1, len(order)):
+                costs = graph.cost_matrix(goals[s - 1], goals[s])[verts[s - 1], sel[s - 1]]
+                hit = graph.collides(goals[s - 1], np.full(len(sel[s - 1]), verts[s - 1]), goals[s], sel[s - 1])
+                assert costs[sel[s - 1] == verts[s]][0] == pytest.approx(np.min(np.where(hit, np.inf, costs)))
+    assert compared >= 1
+
+
+def test_lazy_expansion_does_not_change_dm(small):
+    order = list(range(small.n_goals))
+    results = []
+    for expand in (0, 8, 256):
+        graph = make_graph(small, 10)
+        sel = [graph.select(g) for g in order]
+        results.append(dijkstra_search(graph, order, sel, expand=expand))
+    assert results[0].working_time == pytest.approx(results[1].working_time, rel=1e-12)
+    assert results[0].working_time == pytest.approx(results[2].working_time, rel=1e-12)
+
+
+def test_one_branch_keeps_the_quickest_branch_from_home(small):
+    graph = make_graph(small, 30)
+    for g in range(small.n_goals):
+        one = graph.select(g, one_branch=True)
+        angles = graph.angle_index[g][one]
+        assert len(np.unique(angles)) == len(angles), "one vertex per table angle"
+        assert set(angles) == set(graph.angle_index[g])
+        t_home = move_cost(graph.q[g], graph.home, graph.max_speed)
+        for v in one:
+            same = graph.angle_index[g] == graph.angle_index[g][v]
+            assert t_home[v] == pytest.approx(t_home[same].min())
+
+
+def test_verdict_cache_checks_each_move_once(small):
+    graph = make_graph(small, 30)
+    order = list(range(small.n_goals))
+    sel = [graph.select(g) for g in order]
+    dijkstra_search(graph, order, sel)
+    checks = graph.checks
+    again = dijkstra_search(graph, order, sel)
+    assert graph.checks == checks, "a repeated search needs no new collision checks"
+    assert np.isfinite(again.working_time)
