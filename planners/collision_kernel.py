@@ -25,16 +25,16 @@ def _matvec(R, v0, v1, v2):
 
 
 @njit(cache=True)
-def _overlap(ca, Ra, ha, cb, Rb, hb, eps):
-    """Separating-axis test of two boxes: centres (3,), rotations (3, 3), half sizes (3,)."""
-    R = np.empty((3, 3))
-    AbsR = np.empty((3, 3))
+def _overlap(ca, Ra, ha, cb, Rb, hb, eps, R, AbsR, t):
+    """Separating-axis test of two boxes: centres (3,), rotations (3, 3), half sizes (3,).
+
+    ``R``, ``AbsR`` (3, 3) and ``t`` (3,) are scratch buffers.
+    """
     for i in range(3):
         for j in range(3):
             R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
             AbsR[i, j] = abs(R[i, j]) + eps
     d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
-    t = np.empty(3)
     for i in range(3):
         t[i] = Ra[0, i] * d0 + Ra[1, i] * d1 + Ra[2, i] * d2
     for i in range(3):
@@ -76,16 +76,32 @@ def _rot_mul(A, axis, angle, out):
 
 
 @njit(cache=True)
-def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+def _scratch(n_tab):
+    """Work buffers of one thread: link rotations and origins, table boxes, SAT temporaries."""
+    return (
+        np.zeros((8, 3, 3)),
+        np.zeros((8, 3)),
+        np.empty((n_tab, 3)),
+        np.zeros((3, 3)),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty(6),
+    )
+
+
+@njit(cache=True)
+def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps, arm_r, tab_r, work):
+    Rl, pl, tc, Rt, Rw, cw, Rsat, AbsR, tv, t = work
     a1, a2, b, c1, c2, c3, c4, tool = opw[0], opw[1], opw[2], opw[3], opw[4], opw[5], opw[6], opw[7]
-    t = np.empty(6)
     for k in range(6):
         t[k] = q[k + 1] - offsets[k]
     # Link frames in the base: rotations Rl[k] and origins pl[k], k over ARM_LINKS.
-    Rl = np.zeros((8, 3, 3))
-    pl = np.zeros((8, 3))
     for i in range(3):
-        Rl[0, i, i] = 1.0
+        for j in range(3):
+            Rl[0, i, j] = 1.0 if i == j else 0.0
     _rot_mul(Rl[0], 2, t[0], Rl[1])
     x, y, z = _matvec(Rl[1], a1, b, c1)
     pl[2, 0], pl[2, 1], pl[2, 2] = x, y, z
@@ -96,39 +112,46 @@ def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, t
     x, y, z = _matvec(Rl[3], a2, 0.0, c3)
     pl[4, 0], pl[4, 1], pl[4, 2] = pl[3, 0] + x, pl[3, 1] + y, pl[3, 2] + z
     _rot_mul(Rl[3], 2, t[3], Rl[4])
-    pl[5] = pl[4]
+    pl[5, 0], pl[5, 1], pl[5, 2] = pl[4, 0], pl[4, 1], pl[4, 2]
     _rot_mul(Rl[4], 1, t[4], Rl[5])
     x, y, z = _matvec(Rl[5], 0.0, 0.0, c4)
     pl[6, 0], pl[6, 1], pl[6, 2] = pl[5, 0] + x, pl[5, 1] + y, pl[5, 2] + z
     _rot_mul(Rl[5], 2, t[5], Rl[6])
-    Rl[7] = Rl[6]
+    for i in range(3):
+        for j in range(3):
+            Rl[7, i, j] = Rl[6, i, j]
     x, y, z = _matvec(Rl[6], 0.0, 0.0, tool)
     pl[7, 0], pl[7, 1], pl[7, 2] = pl[6, 0] + x, pl[6, 1] + y, pl[6, 2] + z
     # Table boxes in the world.
     ct = np.cos(q[0])
     st = np.sin(q[0])
     n_tab = tab_c.shape[0]
-    Rt = np.zeros((3, 3))
     Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
-    tc = np.empty((n_tab, 3))
     for k in range(n_tab):
         tc[k, 0] = ct * tab_c[k, 0] - st * tab_c[k, 1]
         tc[k, 1] = st * tab_c[k, 0] + ct * tab_c[k, 1]
         tc[k, 2] = tab_c[k, 2] + top
-    Rw = np.empty((3, 3))
-    cw = np.empty(3)
     for m in range(link_idx.shape[0]):
         k = link_idx[m]
-        R = Rl[k]
-        for i in range(3):
-            for j in range(3):
-                Rw[i, j] = Rwb[i, 0] * R[0, j] + Rwb[i, 1] * R[1, j] + Rwb[i, 2] * R[2, j]
-        x, y, z = _matvec(R, arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])
+        x, y, z = _matvec(Rl[k], arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])
         x, y, z = x + pl[k, 0], y + pl[k, 1], z + pl[k, 2]
         wx, wy, wz = _matvec(Rwb, x, y, z)
         cw[0], cw[1], cw[2] = wx + pwb[0], wy + pwb[1], wz + pwb[2]
+        posed = False
         for n in range(n_tab):
-            if _overlap(cw, Rw, arm_h[m], tc[n], Rt, tab_h[n], eps):
+            # Bounding spheres first: boxes whose centres are further apart than their radii
+            # cannot overlap, and that is most pairs.
+            dx, dy, dz = cw[0] - tc[n, 0], cw[1] - tc[n, 1], cw[2] - tc[n, 2]
+            reach = arm_r[m] + tab_r[n]
+            if dx * dx + dy * dy + dz * dz > reach * reach:
+                continue
+            if not posed:
+                Rk = Rl[k]
+                for i in range(3):
+                    for j in range(3):
+                        Rw[i, j] = Rwb[i, 0] * Rk[0, j] + Rwb[i, 1] * Rk[1, j] + Rwb[i, 2] * Rk[2, j]
+                posed = True
+            if _overlap(cw, Rw, arm_h[m], tc[n], Rt, tab_h[n], eps, Rsat, AbsR, tv):
                 return True
     return False
 
@@ -137,8 +160,24 @@ def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, t
 def configurations_collide_kernel(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
     """Verdict per configuration ``q`` ``(n, 7)``: True if an arm box overlaps a table box."""
     out = np.zeros(q.shape[0], dtype=np.bool_)
-    for i in prange(q.shape[0]):
-        out[i] = _config_collides(q[i], opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps)
+    arm_r, tab_r = _radii(arm_h), _radii(tab_h)
+    n_threads = 64
+    chunk = (q.shape[0] + n_threads - 1) // n_threads
+    for c in prange(n_threads):
+        work = _scratch(tab_c.shape[0])
+        for i in range(c * chunk, min((c + 1) * chunk, q.shape[0])):
+            out[i] = _config_collides(
+                q[i], opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps, arm_r, tab_r, work
+            )
+    return out
+
+
+@njit(cache=True)
+def _radii(half):
+    out = np.empty(half.shape[0])
+    for i in range(half.shape[0]):
+        # Slightly enlarged so that rounding never rejects a touching pair the SAT would accept.
+        out[i] = np.sqrt(half[i, 0] ** 2 + half[i, 1] ** 2 + half[i, 2] ** 2) * (1.0 + 1e-9) + 1e-12
     return out
 
 
@@ -146,7 +185,9 @@ def configurations_collide_kernel(q, opw, offsets, Rwb, pwb, link_idx, arm_c, ar
 def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
     """Verdict per move ``qa[m] -> qb[m]`` sampled at ``n[m] + 1`` points, coarse to fine."""
     out = np.zeros(qa.shape[0], dtype=np.bool_)
+    arm_r, tab_r = _radii(arm_h), _radii(tab_h)
     for m in prange(qa.shape[0]):
+        work = _scratch(tab_c.shape[0])
         q = np.empty(7)
         nm = n[m]
         hit = False
@@ -158,7 +199,9 @@ def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, ar
                 frac = i / nm
                 for k in range(7):
                     q[k] = qa[m, k] + frac * (qb[m, k] - qa[m, k])
-                if _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+                if _config_collides(
+                    q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps, arm_r, tab_r, work
+                ):
                     hit = True
                     break
             if hit:
