@@ -37,6 +37,7 @@ __all__ = [
     "configurations_collide",
     "move_sample_counts",
     "moves_collide",
+    "pairs_overlap",
     "sample_moves",
 ]
 
@@ -89,6 +90,16 @@ def boxes_overlap(a: Boxes, b: Boxes, eps: float = SAT_EPS) -> np.ndarray:
             dist = np.abs(t[..., i2] * R[..., i1, j] - t[..., i1] * R[..., i2, j])
             sep |= dist > ra + rb
     return ~sep
+
+
+def pairs_overlap(a: Boxes, b: Boxes, eps: float = SAT_EPS) -> np.ndarray:
+    """:func:`boxes_overlap` for flat batches of pairs ``a[i]`` vs ``b[i]``, compiled (numba)."""
+    from planners.collision_kernel import pairs_overlap_kernel
+
+    def flat(x: Boxes) -> tuple[np.ndarray, ...]:
+        return tuple(np.ascontiguousarray(np.asarray(v, dtype=float)) for v in x)
+
+    return pairs_overlap_kernel(*flat(a), *flat(b), eps)
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["configurations_collide_kernel", "moves_collide_kernel"]
+__all__ = ["configurations_collide_kernel", "moves_collide_kernel", "pairs_overlap_kernel"]
 
 
 @njit(cache=True, inline="always")
@@ -207,4 +207,71 @@ def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, ar
             if hit:
                 break
         out[m] = hit
+    return out
+
+
+@njit(cache=True, inline="always")
+def _overlap_flat(ca, Ra, ha, cb, Rb, hb, i, eps):
+    """:func:`_overlap` for pair ``i`` of flat arrays, on scalars only (no temporaries)."""
+    a0, a1, a2 = ha[i, 0], ha[i, 1], ha[i, 2]
+    b0, b1, b2 = hb[i, 0], hb[i, 1], hb[i, 2]
+    # R = A^T B and t = A^T (cb - ca).
+    r00 = Ra[i, 0, 0] * Rb[i, 0, 0] + Ra[i, 1, 0] * Rb[i, 1, 0] + Ra[i, 2, 0] * Rb[i, 2, 0]
+    r01 = Ra[i, 0, 0] * Rb[i, 0, 1] + Ra[i, 1, 0] * Rb[i, 1, 1] + Ra[i, 2, 0] * Rb[i, 2, 1]
+    r02 = Ra[i, 0, 0] * Rb[i, 0, 2] + Ra[i, 1, 0] * Rb[i, 1, 2] + Ra[i, 2, 0] * Rb[i, 2, 2]
+    r10 = Ra[i, 0, 1] * Rb[i, 0, 0] + Ra[i, 1, 1] * Rb[i, 1, 0] + Ra[i, 2, 1] * Rb[i, 2, 0]
+    r11 = Ra[i, 0, 1] * Rb[i, 0, 1] + Ra[i, 1, 1] * Rb[i, 1, 1] + Ra[i, 2, 1] * Rb[i, 2, 1]
+    r12 = Ra[i, 0, 1] * Rb[i, 0, 2] + Ra[i, 1, 1] * Rb[i, 1, 2] + Ra[i, 2, 1] * Rb[i, 2, 2]
+    r20 = Ra[i, 0, 2] * Rb[i, 0, 0] + Ra[i, 1, 2] * Rb[i, 1, 0] + Ra[i, 2, 2] * Rb[i, 2, 0]
+    r21 = Ra[i, 0, 2] * Rb[i, 0, 1] + Ra[i, 1, 2] * Rb[i, 1, 1] + Ra[i, 2, 2] * Rb[i, 2, 1]
+    r22 = Ra[i, 0, 2] * Rb[i, 0, 2] + Ra[i, 1, 2] * Rb[i, 1, 2] + Ra[i, 2, 2] * Rb[i, 2, 2]
+    d0, d1, d2 = cb[i, 0] - ca[i, 0], cb[i, 1] - ca[i, 1], cb[i, 2] - ca[i, 2]
+    t0 = Ra[i, 0, 0] * d0 + Ra[i, 1, 0] * d1 + Ra[i, 2, 0] * d2
+    t1 = Ra[i, 0, 1] * d0 + Ra[i, 1, 1] * d1 + Ra[i, 2, 1] * d2
+    t2 = Ra[i, 0, 2] * d0 + Ra[i, 1, 2] * d1 + Ra[i, 2, 2] * d2
+    q00, q01, q02 = abs(r00) + eps, abs(r01) + eps, abs(r02) + eps
+    q10, q11, q12 = abs(r10) + eps, abs(r11) + eps, abs(r12) + eps
+    q20, q21, q22 = abs(r20) + eps, abs(r21) + eps, abs(r22) + eps
+    # Face normals of a, then of b.
+    if abs(t0) > a0 + q00 * b0 + q01 * b1 + q02 * b2:
+        return False
+    if abs(t1) > a1 + q10 * b0 + q11 * b1 + q12 * b2:
+        return False
+    if abs(t2) > a2 + q20 * b0 + q21 * b1 + q22 * b2:
+        return False
+    if abs(t0 * r00 + t1 * r10 + t2 * r20) > q00 * a0 + q10 * a1 + q20 * a2 + b0:
+        return False
+    if abs(t0 * r01 + t1 * r11 + t2 * r21) > q01 * a0 + q11 * a1 + q21 * a2 + b1:
+        return False
+    if abs(t0 * r02 + t1 * r12 + t2 * r22) > q02 * a0 + q12 * a1 + q22 * a2 + b2:
+        return False
+    # Edge cross products A_i x B_j, as in _overlap (i1 = i+1, i2 = i+2 cyclic).
+    if abs(t2 * r10 - t1 * r20) > a1 * q20 + a2 * q10 + b1 * q02 + b2 * q01:
+        return False
+    if abs(t2 * r11 - t1 * r21) > a1 * q21 + a2 * q11 + b2 * q00 + b0 * q02:
+        return False
+    if abs(t2 * r12 - t1 * r22) > a1 * q22 + a2 * q12 + b0 * q01 + b1 * q00:
+        return False
+    if abs(t0 * r20 - t2 * r00) > a2 * q00 + a0 * q20 + b1 * q12 + b2 * q11:
+        return False
+    if abs(t0 * r21 - t2 * r01) > a2 * q01 + a0 * q21 + b2 * q10 + b0 * q12:
+        return False
+    if abs(t0 * r22 - t2 * r02) > a2 * q02 + a0 * q22 + b0 * q11 + b1 * q10:
+        return False
+    if abs(t1 * r00 - t0 * r10) > a0 * q10 + a1 * q00 + b1 * q22 + b2 * q21:
+        return False
+    if abs(t1 * r01 - t0 * r11) > a0 * q11 + a1 * q01 + b2 * q20 + b0 * q22:
+        return False
+    if abs(t1 * r02 - t0 * r12) > a0 * q12 + a1 * q02 + b0 * q21 + b1 * q20:
+        return False
+    return True
+
+
+@njit(cache=True, parallel=True)
+def pairs_overlap_kernel(ca, Ra, ha, cb, Rb, hb, eps):
+    """Separating-axis verdict per box pair ``i``: flat arrays ``(n, 3)``, ``(n, 3, 3)``, ``(n, 3)``."""
+    n = ca.shape[0]
+    out = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        out[i] = _overlap_flat(ca, Ra, ha, cb, Rb, hb, i, eps)
     return out

@@ -14,6 +14,7 @@ from planners.collision import (
     configurations_collide,
     move_sample_counts,
     moves_collide,
+    pairs_overlap,
     sample_moves,
 )
 
@@ -60,6 +61,7 @@ def near_touching_pairs(n: int, rng: np.random.Generator) -> tuple[Boxes, Boxes,
 def test_sat_agrees_with_fcl_on_100k_random_pairs(rng):
     a, b = random_pairs(100_000, rng)
     ours = boxes_overlap(a, b)
+    np.testing.assert_array_equal(pairs_overlap(a, b), ours)
     theirs = FCLChecker.boxes_collide(a, b)
     assert 0.05 < ours.mean() < 0.95, "the sample must hold both verdicts"
     assert np.array_equal(ours, theirs), f"{np.sum(ours != theirs)} disagreements"
@@ -68,6 +70,7 @@ def test_sat_agrees_with_fcl_on_100k_random_pairs(rng):
 def test_sat_agrees_with_fcl_near_touching(rng):
     a, b, delta = near_touching_pairs(20_000, rng)
     ours = boxes_overlap(a, b)
+    np.testing.assert_array_equal(pairs_overlap(a, b), ours)
     theirs = FCLChecker.boxes_collide(a, b)
     # Where an axis separates them by delta > 0 they are certainly disjoint.
     assert not ours[delta > 0].any()

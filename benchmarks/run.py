@@ -1,0 +1,277 @@
+"""All benchmarks in one command: every figure is a ratio against a baseline of the same run.
+
+    python benchmarks/run.py [--sections collision ik search scaling pipelines envs]
+                             [--repeats 5] [--quick] [--out benchmarks/results/latest.json]
+
+Sections (median of ``--repeats`` timings each; the machine is shared and noisy, so compare
+ratios, not seconds):
+
+- ``collision``: our compiled separating-axis test (and the numpy one) against python-fcl called
+  pair by pair on the same random box pairs; pairs per second, ratio, agreement count.
+- ``ik``: our batched IK (every branch and 2 pi copy, limits applied) against
+  py-opw-kinematics' ``reach`` (8 branches, no copies) on the same poses; agreement of branches.
+- ``search``: DM against GM on obj1..obj6, the same (reference) order, cold caches.
+- ``scaling``: DM calc time for N = 25, 50, 75, 150, 300 goals (random objects), fitted exponent.
+- ``pipelines``: the whole ``dm`` and ``rs_dm1`` pipelines (outer loop to convergence) on obj1..obj6.
+- ``envs``: steps per second of the Gymnasium environments (when :mod:`envs` provides them).
+
+Results are also written as JSON (atomically), so that a later change can be compared with this
+one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planners.collision import Boxes, boxes_overlap, pairs_overlap
+from planners.fileio import write_json
+from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
+from planners.kinematics import flange_pose, inverse_kinematics
+from planners.search import dijkstra_search, greedy_search
+from planners.solver import Solver, SolverOptions
+
+SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs")
+
+
+def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
+    """Median wall time of ``repeats`` calls (s) and the last result."""
+    times, out = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), out
+
+
+def random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+        ],
+        axis=-1,
+    ).reshape(n, 3, 3)  # fmt: skip
+
+
+def bench_collision(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    import fcl
+
+    n = 200_000 if args.quick else 1_000_000
+    rng = np.random.default_rng(0)
+    a = Boxes(rng.uniform(-0.5, 0.5, (n, 3)), random_rotations(n, rng), rng.uniform(0.01, 0.4, (n, 3)))
+    b = Boxes(rng.uniform(-0.5, 0.5, (n, 3)), random_rotations(n, rng), rng.uniform(0.01, 0.4, (n, 3)))
+    pairs_overlap(
+        Boxes(a.center[:10], a.rotation[:10], a.half[:10]), Boxes(b.center[:10], b.rotation[:10], b.half[:10])
+    )
+    t_numba, ours = timed(lambda: pairs_overlap(a, b), args.repeats)
+    t_numpy, plain = timed(lambda: boxes_overlap(a, b), max(1, args.repeats // 2))
+
+    def fcl_pass() -> tuple[float, np.ndarray]:
+        """python-fcl pair by pair; objects built outside the clock, only collide() is timed."""
+        out = np.empty(n, dtype=bool)
+        request, clock = fcl.CollisionRequest(), 0.0
+        for lo in range(0, n, 50_000):
+            hi = min(lo + 50_000, n)
+            objs = [
+                (
+                    fcl.CollisionObject(fcl.Box(*(2 * a.half[i])), fcl.Transform(a.rotation[i], a.center[i])),
+                    fcl.CollisionObject(fcl.Box(*(2 * b.half[i])), fcl.Transform(b.rotation[i], b.center[i])),
+                )
+                for i in range(lo, hi)
+            ]
+            start = time.perf_counter()
+            for k, (oa, ob) in enumerate(objs):
+                out[lo + k] = fcl.collide(oa, ob, request, fcl.CollisionResult()) > 0
+            clock += time.perf_counter() - start
+        return clock, out
+
+    t_fcl, theirs = fcl_pass()
+    agree = int(np.sum(ours == theirs))
+    result = {
+        "pairs": n,
+        "numba_pairs_per_s": n / t_numba,
+        "numpy_pairs_per_s": n / t_numpy,
+        "fcl_pairs_per_s": n / t_fcl,
+        "ratio_numba_vs_fcl": t_fcl / t_numba,
+        "ratio_numpy_vs_fcl": t_fcl / t_numpy,
+        "agreement": agree,
+        "numpy_equals_numba": bool(np.array_equal(ours, plain)),
+    }
+    report("collision: SAT (numba) pairs/s", n / t_numba, n / t_fcl, "python-fcl pair by pair")
+    report("collision: SAT (numpy) pairs/s", n / t_numpy, n / t_fcl, "python-fcl pair by pair")
+    print(f"    agreement with fcl: {agree} / {n} ({100 * agree / n:.4f} %)")
+    return result
+
+
+def bench_ik(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    from py_opw_kinematics import KinematicModel, Robot
+    from scipy.spatial.transform import RigidTransform
+
+    cell = paper_instance("obj1").cell
+    arm, p = cell.arm, cell.arm.opw
+    n = 20_000 if args.quick else 100_000
+    rng = np.random.default_rng(1)
+    q = rng.uniform(np.asarray(arm.lower), np.asarray(arm.upper), size=(n, 6))
+    poses = flange_pose(arm, q)
+    t_ours, (sols, valid) = timed(lambda: inverse_kinematics(arm, poses), args.repeats)
+    robot = Robot(KinematicModel(a1=p.a1, a2=p.a2, b=p.b, c1=p.c1, c2=p.c2, c3=p.c3, c4=p.c4), degrees=False)
+    rigid = RigidTransform.from_matrix(poses)
+    limits = np.column_stack([arm.lower, arm.upper])
+    t_theirs, reach = timed(lambda: robot.reach(rigid, joint_limits=limits), args.repeats)
+    # Every branch of theirs inside our limits is among our solutions (modulo 2 pi copies).
+    theirs = reach.joints
+    ok = np.isfinite(theirs).all(axis=-1) & (reach.limit_margin >= 1e-9)
+    found = 0
+    for i in np.flatnonzero(ok.any(axis=1))[:2000]:
+        for s in np.flatnonzero(ok[i]):
+            d = np.abs(np.angle(np.exp(1j * (sols[i][valid[i]] - theirs[i, s])))).max(axis=1)
+            found += bool(np.any(d < 1e-6))
+    checked = int(ok[np.flatnonzero(ok.any(axis=1))[:2000]].sum())
+    report("ik: poses/s (all branches)", n / t_ours, n / t_theirs, "py-opw-kinematics reach")
+    print(f"    their in-limit branches found among ours: {found} / {checked}")
+    return {"poses": n, "ours_poses_per_s": n / t_ours, "theirs_poses_per_s": n / t_theirs,
+            "ratio": t_theirs / t_ours, "branches_found": found, "branches_checked": checked}  # fmt: skip
+
+
+def _reference_order(solver: Solver) -> list[int]:
+    return [int(i) for i in solver.order_for(list(range(5)))]
+
+
+def bench_search(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    rows = []
+    objects = ["obj1", "obj6"] if args.quick else list(PAPER_OBJECTS)
+    for name in objects:
+        inst = paper_instance(name)
+        start = time.perf_counter()
+        Solver(inst, SolverOptions(method="gm"))
+        setup = time.perf_counter() - start
+
+        def run(kind: str, inst: Any = inst) -> tuple[float, float]:
+            solver = Solver(inst, SolverOptions(method=kind))  # fresh graph: cold verdict cache
+            g = solver.graph
+            order = _reference_order(solver)
+            sel = [g.select(i) for i in order]
+            start = time.perf_counter()
+            res = greedy_search(g, order, sel) if kind == "gm" else dijkstra_search(g, order, sel)
+            return time.perf_counter() - start, res.working_time
+
+        gm = [run("gm") for _ in range(args.repeats)]
+        dm = [run("dm") for _ in range(args.repeats)]
+        t_gm, t_dm = statistics.median(x[0] for x in gm), statistics.median(x[0] for x in dm)
+        rows.append({"object": name, "n_goals": inst.n_goals, "setup_s": setup, "gm_s": t_gm, "dm_s": t_dm,
+                     "ratio_dm_vs_gm": t_dm / t_gm, "gm_T": gm[0][1], "dm_T": dm[0][1]})  # fmt: skip
+        report(f"search {name}: DM time (s)", t_dm, t_gm, "GM, same order", lower_is_better=True)
+        print(f"    T: GM {gm[0][1]:.4f} s, DM {dm[0][1]:.4f} s; candidate setup {setup:.2f} s")
+    return {"rows": rows}
+
+
+def bench_scaling(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    sizes = [25, 50, 75] if args.quick else [25, 50, 75, 150, 300]
+    rows = []
+    for n in sizes:
+        inst = random_instance(n, np.random.default_rng(1000 + n), name=f"scale{n}")
+        solver = Solver(inst, SolverOptions(method="dm"))
+        g = solver.graph
+        order = _reference_order(solver)
+        sel = [g.select(i) for i in order]
+        start = time.perf_counter()
+        res = dijkstra_search(g, order, sel)
+        t = time.perf_counter() - start
+        rows.append({"n_goals": n, "dm_s": t, "T": res.working_time, "checks": g.checks})
+        print(f"  scaling N={n:4d}: DM {t:7.2f} s, T = {res.working_time:.4f} s, {g.checks} collision checks")
+    ns, ts = np.array([r["n_goals"] for r in rows]), np.array([r["dm_s"] for r in rows])
+    exponent = float(np.polyfit(np.log(ns), np.log(ts), 1)[0])
+    print(f"  scaling: DM calc time ~ N^{exponent:.2f}")
+    return {"rows": rows, "exponent": exponent}
+
+
+def bench_pipelines(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    rows = []
+    objects = ["obj1"] if args.quick else list(PAPER_OBJECTS)
+    for name in objects:
+        inst = paper_instance(name)
+        for method in ("rs_dm1", "dm"):
+            start = time.perf_counter()
+            sol = Solver(inst, SolverOptions(method=method, time_limit=args.time_limit)).solve()
+            calc = time.perf_counter() - start
+            rows.append({"object": name, "method": method, "calc_s": calc, "T": sol.working_time,
+                         "orders": sol.stats["orders_tried"]})  # fmt: skip
+            print(f"  pipeline {name} {method:>6}: T = {sol.working_time:.4f} s, calc {calc:7.2f} s, "
+                  f"{sol.stats['orders_tried']} orders")  # fmt: skip
+    return {"rows": rows}
+
+
+def bench_envs(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+
+    out = {}
+    for env_id in ("armtable/GoalOrdering-v0", "armtable/TableAngle-v0"):
+        env = gym.make(env_id)
+        rng = np.random.default_rng(0)
+        _, info = env.reset(seed=0)
+        steps, start = 0, time.perf_counter()
+        while time.perf_counter() - start < (5 if args.quick else 20):
+            mask = info["action_mask"].astype(bool)
+            _, _, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(mask))))
+            steps += 1
+            if terminated or truncated:
+                _, info = env.reset()
+        rate = steps / (time.perf_counter() - start)
+        out[env_id] = rate
+        print(f"  envs {env_id}: {rate:.1f} steps/s (random masked actions, resets included)")
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sections", nargs="+", default=["collision", "ik", "search", "scaling"], choices=SECTIONS)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
+    parser.add_argument("--time-limit", type=float, default=1200.0, help="for the pipelines section (s)")
+    parser.add_argument("--out", default="benchmarks/results/latest.json")
+    args = parser.parse_args()
+
+    table: list[tuple[str, float, float, float, str]] = []
+
+    def report(name: str, ours: float, baseline: float, against: str, lower_is_better: bool = False) -> None:
+        ratio = baseline / ours if lower_is_better else ours / baseline
+        table.append((name, ours, baseline, ratio, against))
+        print(f"  {name}: {ours:.4g} vs {baseline:.4g} ({against}) -> ratio {ratio:.2f}", flush=True)
+
+    results: dict[str, Any] = {
+        "meta": {
+            "python": sys.version.split()[0],
+            "machine": platform.machine(),
+            "repeats": args.repeats,
+            "quick": args.quick,
+            "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        },
+    }
+    for section in args.sections:
+        print(f"[{section}]", flush=True)
+        results[section] = globals()[f"bench_{section}"](args, report)
+    print("\nsummary (ratio > 1: ours better; search rows: GM time / DM time)")
+    for name, ours, baseline, ratio, against in table:
+        print(f"  {name:<36} ours {ours:12.4g}   baseline {baseline:12.4g}   ratio {ratio:8.2f}   [{against}]")
+    write_json(Path(args.out), results)
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
