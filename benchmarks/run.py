@@ -173,7 +173,7 @@ def bench_search(args: argparse.Namespace, report: Callable[..., None]) -> dict[
         t_gm, t_dm = statistics.median(x[0] for x in gm), statistics.median(x[0] for x in dm)
         rows.append({"object": name, "n_goals": inst.n_goals, "setup_s": setup, "gm_s": t_gm, "dm_s": t_dm,
                      "ratio_dm_vs_gm": t_dm / t_gm, "gm_T": gm[0][1], "dm_T": dm[0][1]})  # fmt: skip
-        report(f"search {name}: DM time (s)", t_dm, t_gm, "GM, same order", lower_is_better=True)
+        report(f"search {name}: DM time / GM time", t_dm / t_gm, 1.0, "GM, same order = 1")
         print(f"    T: GM {gm[0][1]:.4f} s, DM {dm[0][1]:.4f} s; candidate setup {setup:.2f} s")
     return {"rows": rows}
 
@@ -265,7 +265,7 @@ def main() -> int:
     for section in args.sections:
         print(f"[{section}]", flush=True)
         results[section] = globals()[f"bench_{section}"](args, report)
-    print("\nsummary (ratio > 1: ours better; search rows: GM time / DM time)")
+    print("\nsummary (collision and ik: ratio > 1 means ours is faster; search: DM's slowdown against GM)")
     for name, ours, baseline, ratio, against in table:
         print(f"  {name:<36} ours {ours:12.4g}   baseline {baseline:12.4g}   ratio {ratio:8.2f}   [{against}]")
     write_json(Path(args.out), results)

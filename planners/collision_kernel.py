@@ -191,10 +191,17 @@ def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, ar
         q = np.empty(7)
         nm = n[m]
         hit = False
-        for level in range(2):
+        # Probe the middle and quarter points first (a move that collides mostly does so away
+        # from its collision-free ends), then every stride-th sample, then the rest.
+        for level in range(3):
             for i in range(nm + 1):
+                probe = 4 * i == 2 * nm or 4 * i == nm or 4 * i == 3 * nm
                 coarse = (i % stride == 0) or (i == nm)
-                if coarse != (level == 0):
+                if level == 0 and not probe:
+                    continue
+                if level == 1 and (probe or not coarse):
+                    continue
+                if level == 2 and (probe or coarse):
                     continue
                 frac = i / nm
                 for k in range(7):

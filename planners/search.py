@@ -253,7 +253,8 @@ def dijkstra_search(
     order: Sequence[int],
     selections: Sequence[np.ndarray],
     *,
-    expand: int = 64,
+    expand: int = 128,
+    max_expand: int = 1024,
     upper_bound: float = np.inf,
     max_rounds: int = 100_000,
 ) -> SearchResult:
@@ -263,8 +264,8 @@ def dijkstra_search(
     the stage-wise recursion ``C^s_l = min_n (c^s(n, l) + C^{s-1}_n)`` over the edges not known
     to collide, backtracks the shortest path and checks its edges. In a stage whose path edge
     collides, the unchecked edges most likely to be next (smallest forward + edge + backward
-    cost, at most ``expand``, doubling each time the stage collides again, and never above
-    ``upper_bound``, e.g. a known feasible T) are checked in the same batch. Colliding edges are
+    cost, at most ``expand``, doubling each time the stage collides again up to ``max_expand``,
+    and never above ``upper_bound``, e.g. a known feasible T) are checked in the same batch. Colliding edges are
     removed and the round repeats. The answer is exact and does not depend on ``expand``: only
     edges that really collide are removed, and the returned path is checked edge by edge.
     """
@@ -316,7 +317,7 @@ def dijkstra_search(
             k = min(budget[s], f.size)
             flat = np.argpartition(f.ravel(), k - 1)[:k] if k < f.size else np.arange(f.size)
             flat = flat[np.isfinite(f.ravel()[flat])]
-            budget[s] = min(2 * budget[s], 1 << 14)
+            budget[s] = min(2 * budget[s], max_expand)
             if len(flat):
                 ii, jj = np.unravel_index(flat, f.shape)
                 expansion.append((s, ii, jj))
