@@ -38,6 +38,7 @@ from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
 from planners.kinematics import flange_pose, inverse_kinematics
 from planners.search import dijkstra_search, greedy_search
 from planners.solver import Solver, SolverOptions
+from planners.transforms import random_rotations
 
 SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs")
 
@@ -50,20 +51,6 @@ def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
         out = fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times), out
-
-
-def random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=(n, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack(
-        [
-            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
-        ],
-        axis=-1,
-    ).reshape(n, 3, 3)  # fmt: skip
 
 
 def bench_collision(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 __all__ = [
     "check_rotation",
     "invert_transform",
+    "random_rotations",
     "rot_x",
     "rot_y",
     "rot_z",
@@ -88,3 +89,18 @@ def check_rotation(R: ArrayLike, tolerance: float = 1e-6) -> np.ndarray:
     if np.linalg.det(R) < 0:
         raise ValueError("matrix is a reflection (det = -1), not a rotation")
     return R
+
+
+def random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` rotations ``(n, 3, 3)`` uniformly distributed over SO(3) (from unit quaternions)."""
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
+        ],
+        axis=-1,
+    ).reshape(n, 3, 3)  # fmt: skip

@@ -17,20 +17,7 @@ from planners.collision import (
     pairs_overlap,
     sample_moves,
 )
-
-
-def random_rotations(n: int, rng: np.random.Generator) -> np.ndarray:
-    q = rng.normal(size=(n, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack(
-        [
-            1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-            2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-            2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
-        ],
-        axis=-1,
-    ).reshape(n, 3, 3)  # fmt: skip
+from planners.transforms import random_rotations
 
 
 def random_pairs(n: int, rng: np.random.Generator) -> tuple[Boxes, Boxes]:

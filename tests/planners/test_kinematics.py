@@ -125,3 +125,13 @@ def test_link_frames_chain(cell, rng):
     # All rotations orthonormal.
     R = frames[..., :3, :3]
     np.testing.assert_allclose(np.swapaxes(R, -1, -2) @ R, np.broadcast_to(np.eye(3), R.shape), atol=1e-12)
+
+
+def test_random_rotations_are_rotations_and_spread(rng):
+    from planners.transforms import check_rotation, random_rotations
+
+    R = random_rotations(2000, rng)
+    for r in R[:50]:
+        check_rotation(r, tolerance=1e-12)
+    # Uniform over SO(3): each column's mean direction is near zero.
+    assert np.abs(R.mean(axis=0)).max() < 0.1
