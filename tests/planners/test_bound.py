@@ -1,0 +1,46 @@
+"""The lower bound is never above the optimum (brute force on small instances)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from planners.bound import goal_distance_matrix, held_karp_bound, lower_bound, tour_length
+from planners.candidates import goal_candidates, table_angles
+from planners.generator import random_instance
+from planners.search import SearchGraph, dijkstra_search, move_cost
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_held_karp_never_above_the_optimal_tour(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 9))
+    p = rng.uniform(size=(n, 7)) / rng.uniform(0.5, 2.0, size=7)
+    m = np.abs(p[:, None] - p[None]).max(axis=-1)
+    optimum = min(tour_length(m, np.array((0, *perm))) for perm in itertools.permutations(range(1, n)))
+    bound = held_karp_bound(m)
+    assert bound <= optimum + 1e-9
+    # It is at least the plain 1-tree (no penalties): the cheapest spanning structure.
+    assert bound >= held_karp_bound(m, iterations=1) - 1e-12
+
+
+def test_bound_below_every_order_with_dm_and_matrix_is_a_min():
+    inst = random_instance(4, np.random.default_rng(21), faces=("top", "top", "+x", "+x"))
+    cell = inst.cell
+    angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(30))
+    graph = SearchGraph(cell, np.asarray(inst.home), goal_candidates(cell, inst.goal_poses(), angles))
+    bound = lower_bound(graph)
+    best = min(
+        dijkstra_search(graph, list(order), [graph.select(g) for g in order]).working_time
+        for order in itertools.permutations(range(inst.n_goals))
+    )
+    assert np.isfinite(best)
+    assert bound.value <= best + 1e-12
+    assert bound.gap(best) >= 0
+    # Each entry is the cheapest move between the two goals' configurations (brute force).
+    m = goal_distance_matrix(graph)
+    a, b = graph.vertices(1), graph.vertices(3)
+    assert m[2, 4] == pytest.approx(move_cost(a[:, None], b[None], graph.max_speed).min())
+    np.testing.assert_allclose(m, m.T)
