@@ -98,21 +98,34 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+ALL_METHODS = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2", "joint", "robotsp")
+
+
 def _cmd_solve(args: argparse.Namespace) -> int:
     from planners.fileio import write_json
-    from planners.solver import METHODS, Solver, SolverOptions, stderr_progress
+    from planners.solver import Solver, SolverOptions, stderr_progress
 
-    if args.method not in METHODS:
-        raise InputError("<command line>", "--method", f"unknown method {args.method!r}; known: {list(METHODS)}")
+    if args.method not in ALL_METHODS:
+        raise InputError("<command line>", "--method", f"unknown method {args.method!r}; known: {list(ALL_METHODS)}")
     if not args.time_limit > 0:
         raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
     instance = resolve_instance(args.instance)
-    options = SolverOptions(
-        method=args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
-        max_orders=args.max_orders,
-    )  # fmt: skip
+    progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
-    solution = Solver(instance, options).solve(progress=None if args.quiet else stderr_progress)
+    if args.method == "joint":
+        from planners.joint import JointOptimizer, JointOptions
+
+        solution = JointOptimizer(instance, JointOptions(time_limit=args.time_limit, seed=args.seed)).solve(progress)
+    elif args.method == "robotsp":
+        from planners.peers import solve_robotsp
+
+        solution = solve_robotsp(instance, seed=args.seed)
+    else:
+        options = SolverOptions(
+            method=args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
+            max_orders=args.max_orders,
+        )  # fmt: skip
+        solution = Solver(instance, options).solve(progress=progress)
     if not solution.feasible:
         failed = solution.stats.get("failed_moves", {})
         listing = ", ".join(f"{k} ({v}x)" for k, v in failed.items()) or "none recorded"
@@ -174,7 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     so = sub.add_parser("solve", help="order the goals and plan table angles and arm configurations")
     so.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
-    so.add_argument("--method", default="rs_dm1", help="gm, dm, rs_gm1, rs_dm1, rs_gm2, rs_dm2 (default rs_dm1)")
+    so.add_argument(
+        "--method",
+        default="rs_dm1",
+        help="gm, dm, rs_gm1, rs_dm1, rs_gm2, rs_dm2 (Table II), joint (order and configurations together),"
+        " robotsp (LKH over all goals, then DM); default rs_dm1",
+    )
     so.add_argument("--time-limit", type=float, default=1200.0, help="calculation-time limit in s (default 1200)")
     so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")
     so.add_argument("--one-branch", action="store_true", help="one IK branch per table angle (the paper's setting)")

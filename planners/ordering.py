@@ -65,6 +65,7 @@ __all__ = [
     "open_path",
     "order_clusters",
     "path_length",
+    "tour_order",
     "two_opt_neighbours",
 ]
 
@@ -579,6 +580,29 @@ def clustered_order(
     if not blocks:
         return np.zeros(0, dtype=np.int64)
     return np.concatenate(blocks).astype(np.int64)
+
+
+def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0) -> np.ndarray:
+    """A closed LKH tour home -> all goals -> home on Euclidean distances, without clustering.
+
+    The first stage of RoboTSP (Suarez-Ruiz, Pham, Ota 2018): a task-space TSP over every goal.
+    Scaled to integers as :func:`open_path`. Returns the goal order, a permutation of
+    ``range(N)``.
+    """
+    pts = _as_points(positions)
+    h = _as_point(home)
+    seed = _as_seed(seed)
+    n = pts.shape[0]
+    if n <= 2:
+        return np.arange(n, dtype=np.int64)
+    dist = _distance_matrix(np.vstack([h[None], pts]))
+    dmax = float(dist.max())
+    if not dmax > 0.0:
+        return np.arange(n, dtype=np.int64)
+    tour = _lkh_tour(np.rint(dist * (_WEIGHT_UNITS / dmax)).astype(np.int64), seed)
+    k = tour.index(0)
+    tour = tour[k + 1 :] + tour[:k]
+    return np.asarray([v - 1 for v in tour], dtype=np.int64)
 
 
 def path_length(positions: np.ndarray, order: Sequence[int], home: np.ndarray | None = None) -> float:

@@ -51,6 +51,8 @@ class SearchResult:
     the vertex index (into :meth:`SearchGraph.vertices` of the s-th goal). ``failed_stage`` is the
     first stage (1..N+1) that no collision-free move could reach, when ``path`` is None.
     ``lazy_rounds`` counts DM's rounds of lazy collision checking, or GM's backtracks.
+    ``cut_off`` is True when DM stopped because the order cannot beat its ``cutoff``; then
+    ``working_time`` is a lower bound on the order's T, not its T.
     """
 
     path: np.ndarray | None
@@ -58,6 +60,7 @@ class SearchResult:
     working_time: float
     failed_stage: int | None = None
     lazy_rounds: int = 0
+    cut_off: bool = False
 
 
 @dataclass
@@ -256,6 +259,7 @@ def dijkstra_search(
     expand: int = 128,
     max_expand: int = 1024,
     upper_bound: float = np.inf,
+    cutoff: float = np.inf,
     max_rounds: int = 100_000,
 ) -> SearchResult:
     """DM: exact shortest collision-free path over the layered graph, lazy collision checks.
@@ -268,6 +272,9 @@ def dijkstra_search(
     and never above ``upper_bound``, e.g. a known feasible T) are checked in the same batch. Colliding edges are
     removed and the round repeats. The answer is exact and does not depend on ``expand``: only
     edges that really collide are removed, and the returned path is checked edge by edge.
+
+    Each round's value only grows and bounds T from below, so with a ``cutoff`` the search stops
+    as soon as that value reaches it (the order cannot beat the cutoff) and says so.
     """
     goals, sel = _stages(order, selections)
     n_stages = len(goals)
@@ -291,6 +298,8 @@ def dijkstra_search(
         if not np.isfinite(dist[-1][0]):
             failed = next((s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()), n_stages - 1)
             return SearchResult(None, None, np.inf, failed_stage=failed, lazy_rounds=rounds)
+        if dist[-1][0] >= cutoff:
+            return SearchResult(None, None, float(dist[-1][0]), lazy_rounds=rounds, cut_off=True)
         local = [0] * n_stages
         for s in range(n_stages - 1, 0, -1):
             local[s - 1] = int(pred[s][local[s]])

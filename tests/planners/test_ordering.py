@@ -550,3 +550,18 @@ def test_nearest_neighbour_order_is_greedy():
     assert nearest_neighbour_order(np.zeros((0, 3)), HOME).size == 0
     with pytest.raises(ValueError, match="positions"):
         nearest_neighbour_order(np.zeros((3, 4)), HOME)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_tour_order_is_an_optimal_closed_tour_on_small_sets(seed):
+    from itertools import permutations
+
+    from planners.ordering import tour_order
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 8))
+    pts, home = rng.uniform(-1, 1, size=(n, 3)), rng.uniform(-1, 1, size=3)
+    order = tour_order(pts, home, seed=seed)
+    assert sorted(order.tolist()) == list(range(n))
+    best = min(path_length(pts, list(p), home) for p in permutations(range(n)))
+    assert path_length(pts, order, home) == pytest.approx(best, rel=1e-5)
