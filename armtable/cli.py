@@ -43,7 +43,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         if out.suffix == ".json":
             raise InputError(out, "--out", "for 'generate paper' give a folder, not a .json file")
         for name in PAPER_OBJECTS:
-            instance = paper_instance(name, random_spin=args.random_spin)
+            instance = paper_instance(name, random_spin=args.random_spin, free_spin=args.free_spin)
             path = save_instance(instance, out / f"{name}.json")
             print(f"{path}  N={instance.n_goals}", file=sys.stderr)
         return 0
@@ -51,7 +51,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         raise InputError("<command line>", "--goals", "'generate random' needs --goals N with N >= 1")
     rng = np.random.default_rng(args.seed)
     name = args.name or f"random_n{args.goals}_s{args.seed}"
-    instance = random_instance(args.goals, rng, name=name, random_spin=args.random_spin)
+    instance = random_instance(args.goals, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
     out = Path(args.out)
     if out.is_dir() or not out.suffix:
         out = out / f"{name}.json"
@@ -98,7 +98,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-ALL_METHODS = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2", "joint", "robotsp")
+ALL_METHODS = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2", "joint", "robotsp", "gtsp")
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -120,6 +120,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         from planners.peers import solve_robotsp
 
         solution = solve_robotsp(instance, seed=args.seed)
+    elif args.method == "gtsp":
+        from planners.gtsp import solve_gtsp
+
+        # The routing search runs until its limit (guided local search never stops by itself).
+        solution = solve_gtsp(instance, time_limit=min(args.time_limit, 30.0), seed=args.seed)
     else:
         options = SolverOptions(
             method=args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
@@ -173,6 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0, help="seed of the random object (default 0)")
     g.add_argument("--name", help="instance name (random; default random_n<N>_s<seed>)")
     g.add_argument("--random-spin", action="store_true", help="random tool spin about each approach axis")
+    g.add_argument("--free-spin", action="store_true", help="mark every goal free to turn about its approach axis")
     g.set_defaults(func=_cmd_generate)
 
     u = sub.add_parser("urdf", help="write the instance's cell as URDF (boxes as collision geometry)")
@@ -191,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--method",
         default="rs_dm1",
         help="gm, dm, rs_gm1, rs_dm1, rs_gm2, rs_dm2 (Table II), joint (order and configurations together),"
-        " robotsp (LKH over all goals, then DM); default rs_dm1",
+        " robotsp (LKH over all goals, then DM), gtsp (OR-Tools generalised TSP, at most 30 s of routing"
+        " search, then DM); default rs_dm1",
     )
     so.add_argument("--time-limit", type=float, default=1200.0, help="calculation-time limit in s (default 1200)")
     so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")

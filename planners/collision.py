@@ -48,6 +48,8 @@ SAT_EPS: float = 1e-9
 #: Collision backends: ``"numba"`` (compiled, early exit; the default) and ``"numpy"`` (the
 #: vectorised reference). Both implement the same definition and agree on every verdict.
 BACKENDS: tuple[str, ...] = ("numba", "numpy")
+#: Batches of fewer moves than this run on the calling thread (a thread pool costs more there).
+SERIAL_BELOW: int = 64
 
 
 class Boxes(NamedTuple):
@@ -265,12 +267,13 @@ def moves_collide(
     boxes = boxes or CellBoxes.of(cell)
     _check_backend(backend)
     if backend == "numba":
-        from planners.collision_kernel import moves_collide_kernel
+        from planners.collision_kernel import moves_collide_kernel, moves_collide_serial
 
         q_a = np.ascontiguousarray(np.atleast_2d(np.asarray(q_a, dtype=float)))
         q_b = np.ascontiguousarray(np.atleast_2d(np.asarray(q_b, dtype=float)))
         n = move_sample_counts(q_a, q_b, step).astype(np.int64)
-        return moves_collide_kernel(q_a, q_b, n, coarse_stride, *boxes.kernel_args(cell))
+        kernel = moves_collide_serial if len(q_a) < SERIAL_BELOW else moves_collide_kernel
+        return kernel(q_a, q_b, n, coarse_stride, *boxes.kernel_args(cell))
     samples, starts = sample_moves(q_a, q_b, step)
     if len(starts) == 0:
         return np.zeros(0, dtype=bool)

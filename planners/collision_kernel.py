@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["configurations_collide_kernel", "moves_collide_kernel", "pairs_overlap_kernel"]
+__all__ = ["configurations_collide_kernel", "moves_collide_kernel", "moves_collide_serial", "pairs_overlap_kernel"]
 
 
 @njit(cache=True, inline="always")
@@ -181,8 +181,7 @@ def _radii(half):
     return out
 
 
-@njit(cache=True, parallel=True)
-def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
+def _moves_collide_py(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, eps):
     """Verdict per move ``qa[m] -> qb[m]`` sampled at ``n[m] + 1`` points, coarse to fine."""
     out = np.zeros(qa.shape[0], dtype=np.bool_)
     arm_r, tab_r = _radii(arm_h), _radii(tab_h)
@@ -215,6 +214,12 @@ def moves_collide_kernel(qa, qb, n, stride, opw, offsets, Rwb, pwb, link_idx, ar
                 break
         out[m] = hit
     return out
+
+
+#: Verdict per move, threads over the moves (for large batches).
+moves_collide_kernel = njit(cache=True, parallel=True)(_moves_collide_py)
+#: The same, on the calling thread: small batches (GM's 8 candidates) do not pay for a thread pool.
+moves_collide_serial = njit(cache=True)(_moves_collide_py)
 
 
 @njit(cache=True, inline="always")

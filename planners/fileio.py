@@ -33,6 +33,9 @@ def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
     mode = "wb" if isinstance(data, bytes) else "w"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes 0600; a normal file honours the umask
         with os.fdopen(fd, mode) as f:
             f.write(data)
             f.flush()

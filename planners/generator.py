@@ -112,12 +112,14 @@ def random_instance(
     offset: float = 0.010,
     margin: float = 0.020,
     random_spin: bool = False,
+    free_spin: bool = False,
     max_draws: int = 50,
 ) -> Instance:
     """An instance with ``n_goals`` reachable goals spread as evenly as possible over ``faces``.
 
     Goals are drawn face by face from ``rng``; unreachable ones are dropped and redrawn (at most
-    ``max_draws`` batches per face, else ``ValueError``).
+    ``max_draws`` batches per face, else ``ValueError``). With ``free_spin`` every goal is
+    marked free to turn about its approach axis.
     """
     if n_goals < 1:
         raise ValueError(f"n_goals must be >= 1, got {n_goals}")
@@ -149,15 +151,20 @@ def random_instance(
                     face=face,
                     position=tuple(float(x) for x in pose[:3, 3]),
                     rotation=tuple(tuple(float(x) for x in row) for row in pose[:3, :3]),
+                    free_spin=free_spin,
                 )
             )
     home = home_configuration(cell)
     return Instance(name=name, cell=cell, home=tuple(float(x) for x in home), goals=tuple(goals))
 
 
-def paper_instance(name: str, *, cell: Cell | None = None, random_spin: bool = False) -> Instance:
+def paper_instance(
+    name: str, *, cell: Cell | None = None, random_spin: bool = False, free_spin: bool = False
+) -> Instance:
     """One of the paper's objects ``obj1`` .. ``obj6`` (N = 25, 25, 50, 50, 75, 75), from its fixed seed."""
     if name not in PAPER_OBJECTS:
         raise ValueError(f"unknown paper object {name!r}; known: {list(PAPER_OBJECTS)}")
     n, seed = PAPER_OBJECTS[name]
-    return random_instance(n, np.random.default_rng(seed), name=name, cell=cell, random_spin=random_spin)
+    return random_instance(
+        n, np.random.default_rng(seed), name=name, cell=cell, random_spin=random_spin, free_spin=free_spin
+    )

@@ -10,8 +10,9 @@ Format ``armtable-instance/1`` (SI units: metres, radians)::
       "goals": [
         {"id": "g01", "face": "top",     # face: top, +x, -x, +y, -y
          "position": [x, y, z],           # TCP position in the workpiece frame ("object"), m
-         "rotation": [[3x3]]}             # columns: tool x, y, z axes in the object frame;
-      ]                                   # z is the approach direction, into the face
+         "rotation": [[3x3]],             # columns: tool x, y, z axes in the object frame;
+         "free_spin": false}              # z is the approach direction, into the face;
+      ]                                   # free_spin (optional): any turn about z will do
     }
 """
 
@@ -47,12 +48,16 @@ FACES: tuple[str, ...] = ("top", "+x", "-x", "+y", "-y")
 
 @dataclass(frozen=True)
 class Goal:
-    """A TCP pose to reach, in the workpiece frame: position (m), rotation (3x3)."""
+    """A TCP pose to reach, in the workpiece frame: position (m), rotation (3x3).
+
+    With ``free_spin`` any rotation of the tool about its approach axis (z) will do.
+    """
 
     id: str
     face: str
     position: tuple[float, float, float]
     rotation: tuple[tuple[float, float, float], ...]
+    free_spin: bool = False
 
     @property
     def object_from_tcp(self) -> np.ndarray:
@@ -87,6 +92,10 @@ class Instance:
     def faces(self) -> list[str]:
         return [g.face for g in self.goals]
 
+    def free_spin(self) -> np.ndarray:
+        """``(N,)`` bool: goals whose tool spin about the approach axis is free."""
+        return np.array([g.free_spin for g in self.goals], dtype=bool)
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON form (format ``armtable-instance/1``)."""
         return {
@@ -101,6 +110,7 @@ class Instance:
                     "position": [float(x) for x in g.position],
                     "rotation": [[float(x) for x in row] for row in g.rotation],
                 }
+                | ({"free_spin": True} if g.free_spin else {})
                 for g in self.goals
             ],
         }
@@ -311,7 +321,10 @@ def _parse_instance(data: Any, source: str) -> Instance:
             rotation = check_rotation(g.array("rotation", (3, 3)), tolerance=1e-6)
         except ValueError as e:
             raise g.error("rotation", str(e)) from None
-        goals.append(Goal(gid, face, tuple(position), tuple(tuple(r) for r in rotation)))
+        free_spin = g.data.get("free_spin", False)
+        if not isinstance(free_spin, bool):
+            raise g.error("free_spin", f"expected true or false, got {free_spin!r}")
+        goals.append(Goal(gid, face, tuple(position), tuple(tuple(r) for r in rotation), free_spin))
     if not goals:
         raise f.error("goals", "no goals")
     return Instance(name=name, cell=cell, home=tuple(home), goals=tuple(goals))

@@ -1,5 +1,6 @@
 """Methods a user would try instead of the paper's, run on the same candidate sets.
 
+- ``gtsp`` (:mod:`planners.gtsp`): the problem as a generalised TSP solved by OR-Tools.
 - ``robotsp``: the two-stage method of RoboTSP (Suarez-Ruiz, Pham, Ota, 2018): LKH on task-space
   (Euclidean) distances over all goals, without clustering, then the exact configuration search
   (DM) over that one order.
@@ -17,7 +18,7 @@ from planners.solver import Solution, Solver, SolverOptions, home_position_in_ob
 
 __all__ = ["PEER_METHODS", "solve_robotsp"]
 
-PEER_METHODS: tuple[str, ...] = ("robotsp",)
+PEER_METHODS: tuple[str, ...] = ("robotsp", "gtsp")
 
 
 def solve_robotsp(instance: Instance, *, seed: int = 0) -> Solution:

@@ -30,7 +30,7 @@ import numpy as np
 
 from planners.candidates import CandidateSet
 from planners.cell import Cell
-from planners.collision import CellBoxes, moves_collide
+from planners.collision import CellBoxes, configurations_collide, moves_collide
 
 __all__ = ["HOME", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
 
@@ -70,12 +70,16 @@ class SearchGraph:
     Vertices of goal g are its valid candidate configurations, ordered by table angle index then
     IK slot; ``angle_index[g]`` and ``branch_rank[g]`` say, for each, which table angle it is at
     and how it ranks among the branches of that angle (0 = the branch closest to home in move
-    time, the one a single-branch search keeps).
+    time, the one a single-branch search keeps). Goals flagged in ``free_spin`` also get their
+    configurations turned about the approach axis in steps of ``spin_step`` (rad), as extra
+    redundancy.
     """
 
     cell: Cell
     home: np.ndarray
     candidates: CandidateSet
+    free_spin: np.ndarray | None = None
+    spin_step: float = float(np.deg2rad(90.0))
     q: list[np.ndarray] = field(init=False)
     angle_index: list[np.ndarray] = field(init=False)
     branch_rank: list[np.ndarray] = field(init=False)
@@ -90,9 +94,12 @@ class SearchGraph:
         speed = self.cell.max_speed
         self.q, self.angle_index, self.branch_rank = [], [], []
         cand = self.candidates
+        free = np.zeros(cand.n_goals, dtype=bool) if self.free_spin is None else np.asarray(self.free_spin, bool)
         for g in range(cand.n_goals):
             a_idx, slot = np.nonzero(cand.valid[g])
             q = cand.q[g, a_idx, slot]
+            if free[g]:
+                q, a_idx = self._spin_variants(q, a_idx)
             cost_home = move_cost(q, self.home, speed)
             rank = np.empty(len(q), dtype=int)
             for a in np.unique(a_idx):
@@ -101,6 +108,33 @@ class SearchGraph:
             self.q.append(q)
             self.angle_index.append(a_idx)
             self.branch_rank.append(rank)
+
+    def _spin_variants(self, q: np.ndarray, a_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every configuration of a free-spin goal turned about its approach axis.
+
+        The tool is mounted along the flange z axis, so turning the TCP frame about its approach
+        axis by phi is J6 + phi alone. Spins ``k * spin_step`` (k >= 0, below 2 pi) are added, each
+        with every 2 pi copy that J6's limits allow; copies already present and configurations
+        that collide (the tool box turns) are dropped.
+        """
+        lo, hi = self.cell.arm.lower[5], self.cell.arm.upper[5]
+        spins = np.arange(0.0, 2.0 * np.pi - 1e-9, self.spin_step)
+        shifts = np.unique(np.concatenate([spins + 2.0 * np.pi * m for m in range(-2, 3)]))
+        j6 = q[:, 6:7] + shifts[None, :]
+        ok = (j6 >= lo - 1e-12) & (j6 <= hi + 1e-12)
+        rows, cols = np.nonzero(ok)
+        out = np.repeat(q, ok.sum(axis=1), axis=0)
+        out[:, 6] = j6[rows, cols]
+        angle = a_idx[rows]
+        # Drop duplicates (the same J6 reached from two solutions' copies).
+        key = np.round(out, 9)
+        _, first = np.unique(key, axis=0, return_index=True)
+        first = np.sort(first)
+        out, angle = out[first], angle[first]
+        free = ~configurations_collide(self.cell, out, self._boxes)
+        order = np.lexsort((np.arange(len(angle)), angle))
+        keep = order[free[order]]
+        return out[keep], angle[keep]
 
     @property
     def max_speed(self) -> np.ndarray:

@@ -87,6 +87,7 @@ class SolverOptions:
         quickest move from home) instead of every branch.
     seed : seed of LKH inside the clusters.
     max_orders : stop after this many orders (None: no limit).
+    spin_step : sampling step (rad) of the tool spin of goals marked ``free_spin``.
     """
 
     method: str = "rs_dm1"
@@ -94,12 +95,15 @@ class SolverOptions:
     one_branch: bool = False
     seed: int = 0
     max_orders: int | None = None
+    spin_step: float = float(np.deg2rad(90.0))
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; known: {list(METHODS)}")
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
+        if not 0 < self.spin_step <= 2 * np.pi:
+            raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
 
 
 @dataclass
@@ -159,7 +163,9 @@ class Solver:
         cell = instance.cell
         self.angles = table_angles(cell.table.lower, cell.table.upper, self.method.step)
         self.candidates = goal_candidates(cell, instance.goal_poses(), self.angles)
-        self.graph = SearchGraph(cell, np.asarray(instance.home), self.candidates)
+        self.graph = SearchGraph(
+            cell, np.asarray(instance.home), self.candidates, instance.free_spin(), self.options.spin_step
+        )
         if self.method.rough_step is not None:
             ratio = self.method.rough_step / self.method.step
             if abs(ratio - round(ratio)) > 1e-9:

@@ -6,7 +6,8 @@ form, format ``armtable-solution/1``) is valid for an instance when:
 - ``order`` is a permutation of the instance's goal ids;
 - ``path`` starts and ends at the home configuration and every row is inside the joint limits;
 - ``at_goal`` names, for each goal of ``order``, a path row (increasing) whose TCP lies on that
-  goal's pose: within 1 mm and 0.5 degree, FK of the arm against the goal carried by the table;
+  goal's pose: within 1 mm and 0.5 degree, FK of the arm against the goal carried by the table
+  (for a ``free_spin`` goal, the approach axis within 0.5 degree, any spin about it);
 - every move between consecutive rows is collision-free by python-fcl (not the planner's own
   SAT), sampled at 1 degree as :mod:`planners.collision` defines;
 - ``working_time_s`` equals T recomputed from the path (eq. 1 with eq. 3).
@@ -100,6 +101,10 @@ def verify_solution(
     pos_err = np.linalg.norm(world_tcp[:, :3, 3] - world_goal[:, :3, 3], axis=1)
     rel = np.swapaxes(world_goal[:, :3, :3], -1, -2) @ world_tcp[:, :3, :3]
     ang_err = np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
+    # A free-spin goal only fixes the approach axis (z).
+    spin = instance.free_spin()[[goal_index[g] for g in order]]
+    z_err = np.arccos(np.clip(np.einsum("ki,ki->k", world_goal[:, :3, 2], world_tcp[:, :3, 2]), -1.0, 1.0))
+    ang_err = np.where(spin, z_err, ang_err)
     for k in np.flatnonzero((pos_err > POSITION_TOLERANCE) | (ang_err > ROTATION_TOLERANCE)):
         errors.append(
             f"goal {order[k]} (path[{at_goal[k]}]): TCP off the goal by {pos_err[k] * 1e3:.3f} mm,"

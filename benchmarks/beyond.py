@@ -1,0 +1,90 @@
+"""Beyond the paper: joint optimisation and peers against the best paper method, with the bound.
+
+    python benchmarks/beyond.py [--objects obj1 ...] [--random K] [--time-limit 60]
+                                [--out benchmarks/results/beyond.json]
+
+For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
+of ``joint`` (order and configurations together, within ``--time-limit``), of the RoboTSP peer,
+the Held-Karp lower bound and every gap to it. ``--random K`` adds K random objects (N = 25..75).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from planners.bound import lower_bound
+from planners.fileio import write_json
+from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
+from planners.joint import JointOptimizer, JointOptions
+from planners.peers import solve_robotsp
+from planners.solver import Solver, SolverOptions
+from planners.verify import verify_solution
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
+    parser.add_argument("--random", type=int, default=0)
+    parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--out", default="benchmarks/results/beyond.json")
+    args = parser.parse_args()
+    instances = [paper_instance(n) for n in args.objects]
+    rng = np.random.default_rng(2026)
+    for k in range(args.random):
+        n = int(rng.integers(25, 76))
+        instances.append(random_instance(n, np.random.default_rng(5000 + k), name=f"random{k}_n{n}"))
+    rows = []
+    header = f"{'object':>14} {'N':>3} {'paper':>16} {'joint':>16} {'robotsp':>16} {'bound':>7} {'joint vs paper':>14}"
+    print(header)
+    for inst in instances:
+        paper = {}
+        for method in ("dm", "rs_dm1"):
+            start = time.perf_counter()
+            sol = Solver(inst, SolverOptions(method=method)).solve()
+            paper[method] = (sol.working_time, time.perf_counter() - start)
+        best_method = min(paper, key=lambda m: paper[m][0])
+        start = time.perf_counter()
+        joint = JointOptimizer(inst, JointOptions(time_limit=args.time_limit)).solve()
+        joint_calc = time.perf_counter() - start
+        start = time.perf_counter()
+        peer = solve_robotsp(inst)
+        peer_calc = time.perf_counter() - start
+        solver = Solver(inst, SolverOptions(method="dm"))
+        bound = lower_bound(solver.graph, upper=joint.working_time)
+        valid = verify_solution(inst, joint.to_dict()).valid
+        gain = 1.0 - joint.working_time / paper[best_method][0]
+        row = {
+            "object": inst.name,
+            "n_goals": inst.n_goals,
+            "paper_best_method": best_method,
+            "paper": {m: {"T": t, "calc_s": c} for m, (t, c) in paper.items()},
+            "joint": {"T": joint.working_time, "calc_s": joint_calc, "valid": valid},
+            "robotsp": {"T": peer.working_time, "calc_s": peer_calc},
+            "bound": bound.value,
+            "gaps": {
+                "paper": bound.gap(paper[best_method][0]),
+                "joint": bound.gap(joint.working_time),
+                "robotsp": bound.gap(peer.working_time),
+            },
+            "joint_gain_vs_paper": gain,
+        }
+        rows.append(row)
+        t_p, c_p = paper[best_method]
+        print(
+            f"{inst.name:>14} {inst.n_goals:3d} {t_p:7.4f} ({c_p:5.1f}s) {joint.working_time:7.4f} ({joint_calc:5.1f}s)"
+            f" {peer.working_time:7.4f} ({peer_calc:5.1f}s) {bound.value:7.4f} {100 * gain:13.1f}%"
+            f"{'' if valid else '  INVALID'}",
+            flush=True,
+        )
+    write_json(Path(args.out), {"time_limit_s": args.time_limit, "rows": rows})
+    print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
