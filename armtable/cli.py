@@ -166,6 +166,21 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return 1
 
 
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from envs.viewer import animate_solution
+    from planners.fileio import read_json
+    from planners.verify import verify_solution
+
+    instance = resolve_instance(args.instance)
+    solution = read_json(args.solution)
+    verdict = verify_solution(instance, solution, check_collisions=False)
+    if not verdict.valid:
+        raise InputError(args.solution, "", f"not a solution of {instance.name}: {verdict.errors[0]}")
+    path = animate_solution(instance, solution, args.out, fps=args.fps, step=args.step)
+    print(path, file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armtable`` command."""
     parser = argparse.ArgumentParser(prog="armtable", description=__doc__.split("\n")[0])
@@ -213,6 +228,14 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("solution", help="solution JSON file")
     v.add_argument("--no-collision", action="store_true", help="skip the collision check (fast)")
     v.set_defaults(func=_cmd_verify)
+
+    a = sub.add_parser("animate", help="draw the whole cycle of a solution as a GIF (arm and table moving)")
+    a.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    a.add_argument("solution", help="solution JSON file")
+    a.add_argument("--out", required=True, help="GIF file to write")
+    a.add_argument("--fps", type=int, default=20, help="frames per second of the GIF (default 20)")
+    a.add_argument("--step", type=float, default=0.05, help="working time between frames in s (default 0.05)")
+    a.set_defaults(func=_cmd_animate)
     return parser
 
 

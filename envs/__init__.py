@@ -1,9 +1,49 @@
-"""Gymnasium environments over the armtable planners (to come: issue 4).
+"""Gymnasium environments over the armtable planners, with the solver as the cost oracle.
 
-This package will adapt the cell model and the coordination solver of :mod:`planners` to
-Gymnasium: ``armtable/GoalOrdering-v0`` (the agent picks the next goal) and
-``armtable/TableAngle-v0`` (the agent picks the table angle and IK branch of the next goal),
-with the solver as the cost oracle. Importing the package will register both ids.
+Importing this package registers:
+
+- ``armtable/GoalOrdering-v0`` (:class:`envs.goal_ordering.GoalOrderingEnv`): the agent picks
+  the next goal; the oracle places table and arm by GM's rule; reward ``"greedy"`` (minus
+  each move's time) or ``"exact"`` (minus DM's T of the finished order);
+- ``armtable/TableAngle-v0`` (:class:`envs.table_angle.TableAngleEnv`): the order is given (the
+  paper's clustered LKH order by default); the agent picks the table angle and IK branch of
+  each goal; reward minus each move's time.
+
+``gymnasium.make("envs:armtable/GoalOrdering-v0")`` imports and makes in one call. Both envs
+have Dict observations of fixed-size float32 vectors, ``action_masks()`` for sb3-contrib's
+MaskablePPO, and at the end of a cycle ``info["solution"]`` in the solver's JSON form.
+
+Vector envs: ``gymnasium.make_vec(..., vectorization_mode="sync")`` and SB3's
+``SubprocVecEnv`` (its default start method, forkserver) work. Do not *fork* worker processes
+from a process that has already run the planners' collision kernel: numba's GNU OpenMP thread
+pool aborts the child ("fork() called from a process already using GNU OpenMP"). For
+Gymnasium's ``AsyncVectorEnv`` pass ``vector_kwargs={"context": "forkserver"}`` (or
+``"spawn"``).
+
+The pieces, one concern per module:
+
+- :mod:`envs.types` - episode state, observation bounds;
+- :mod:`envs.generator` - instance generators (random, pooled, fixed) and goal orders;
+- :mod:`envs.oracle` - the per-instance planner queries, cached;
+- :mod:`envs.reward` - reward modes and the failure penalty;
+- :mod:`envs.viewer` - ``render()`` pictures and :func:`envs.viewer.animate_solution` GIFs;
+- :mod:`envs.base`, :mod:`envs.goal_ordering`, :mod:`envs.table_angle` - the envs.
 """
 
-__all__: list[str] = []
+from gymnasium.envs.registration import register, registry
+
+__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS"]
+
+#: ``max_episode_steps`` of both ids: a guard only, since an episode ends by itself after N steps
+#: (N <= max_goals; the paper's largest objects have 75 goals).
+MAX_EPISODE_STEPS = 100
+
+#: The registered ids and their entry points.
+ENV_IDS: dict[str, str] = {
+    "armtable/GoalOrdering-v0": "envs.goal_ordering:GoalOrderingEnv",
+    "armtable/TableAngle-v0": "envs.table_angle:TableAngleEnv",
+}
+
+for _env_id, _entry_point in ENV_IDS.items():
+    if _env_id not in registry:
+        register(id=_env_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS)

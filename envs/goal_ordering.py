@@ -1,0 +1,189 @@
+"""``armtable/GoalOrdering-v0``: the agent orders the goals, the planner places table and arm."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from envs.base import ArmTableEnv
+from envs.generator import InstanceGenerator
+from envs.reward import RewardFn, make_reward
+from envs.viewer import CellViewer
+from planners.search import move_cost
+
+__all__ = ["GoalOrderingEnv"]
+
+
+class GoalOrderingEnv(ArmTableEnv):
+    """
+    ## Description
+
+    The goal-ordering half of Gueta et al., *Coordinated Motion Control of a Robot Arm and a
+    Positioning Table with Arrangement of Multiple Goals* (section IV): a 6-axis arm and a
+    rotary table must visit N goals on a box-shaped workpiece, starting and ending at home, in
+    minimum working time T. At each step the agent picks the next goal; an oracle (the
+    planner's layered graph, :class:`envs.oracle.Oracle`) places the table and the arm for it by
+    GM's rule: among all table angles (every 5 degrees) and IK branches of that goal, the
+    configuration with the quickest collision-free straight joint-space move from the current
+    one; for the last goal, it must also have a collision-free move home.
+
+    ## Action Space
+
+    ``Discrete(max_goals)``: the index of the next goal. Allowed (``action_masks()``, also
+    ``info["action_mask"]`` as int8) are the goals of the instance not visited yet that the
+    oracle can reach from the current configuration without collision. Any other action
+    (visited, padding, unreachable) is not an error: it ends the episode with ``-penalty``.
+
+    ## Observation Space
+
+    A ``Dict`` of float32 vectors, M = ``max_goals``, padded with zeros beyond the instance's
+    N goals (``goal_valid`` tells which are real):
+
+    | key | shape | content |
+    |-----|-------|---------|
+    | ``goal_position`` | (3M,) | goal positions in the workpiece frame (m), goal-major: reshape(M, 3) |
+    | ``goal_axis`` | (3M,) | approach axes (tool z) in the workpiece frame |
+    | ``goal_face`` | (5M,) | face one-hot over ``FACES`` = top, +x, -x, +y, -y |
+    | ``goal_valid`` | (M,) | 1 for real goals |
+    | ``visited`` | (M,) | 1 for visited goals |
+    | ``configuration`` | (7,) | current configuration (rad), table angle first |
+    | ``tcp_position`` | (3,) | current TCP position in the workpiece frame (m) |
+    | ``move_time`` | (M,) | time (s) of the oracle's move to each allowed goal, 0 otherwise |
+    | ``action_mask`` | (M,) | the action mask as 0/1 |
+
+    Bounds come from the generator's cell; an instance with another cell is clipped into them.
+
+    ## Rewards
+
+    ``reward="greedy"``: minus the time (s, eq. 3) of each move as it is made; the last step
+    also pays the move home, so the return is minus the T of the oracle's placement.
+    ``reward="exact"``: 0 per step, and at the last step minus DM's T of the finished order
+    (:func:`planners.search.dijkstra_search` over every table angle and IK branch at
+    5 degrees), the best T of any placement of that order. The transitions (and thus the
+    masks and dead ends) are GM's in both modes. A failing step (a masked action, or a move
+    after which no goal is reachable: a dead end) gets ``-penalty`` instead; by default
+    ``penalty = (N + 1) * t_max`` (:func:`envs.reward.failure_penalty`), so finishing always
+    beats failing. A :class:`envs.reward.RewardFn` object may be passed instead of a name.
+
+    ## Starting State
+
+    Home (the instance's ``home`` configuration), no goal visited. The instance is
+    ``options["instance"]`` (an ``Instance`` or its dict) or else drawn by the generator from
+    ``np_random``; ``reset(seed=...)`` makes the episode reproducible.
+
+    ## Episode End
+
+    Terminated after N steps (every goal visited, back home), or at a failing step
+    (``info["failure"]`` is ``"invalid_action"`` or ``"dead_end"``). At the end
+    ``info["instance"]`` is the instance's dict and, after a full cycle, ``info["solution"]``
+    the cycle in the solver's JSON form (``armtable-solution/1``: the path of N + 2 rows,
+    ``at_goal`` 1..N, ``working_time_s`` = its T; DM's path in the exact mode), which
+    :func:`planners.verify.verify_solution` accepts. Truncation only by the registered
+    ``max_episode_steps`` guard (100), never reached with ``max_goals`` <= 100.
+
+    ## Arguments
+
+    - ``generator``: an :class:`envs.generator.InstanceGenerator` (default
+      ``RandomInstanceGenerator()``: fresh random objects with 10..25 goals).
+    - ``reward``: ``"greedy"``, ``"exact"`` or a ``RewardFn``.
+    - ``max_goals``: M, the padded size (default: the generator's largest N).
+    - ``penalty``: the failure penalty (s), or None for the default above.
+    - ``viewer``: a :class:`envs.viewer.CellViewer` (default: a new one).
+    - ``render_mode``: None, ``"rgb_array"`` or ``"human"``.
+    - ``oracle_cache``: how many instances' oracles to keep.
+
+    ## Version History
+
+    - v0: initial version.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import numpy as np
+    >>> import envs
+    >>> from envs.generator import RandomInstanceGenerator
+    >>> env = gym.make("armtable/GoalOrdering-v0", generator=RandomInstanceGenerator(5, pool_size=2))
+    >>> obs, info = env.reset(seed=42)
+    >>> obs["move_time"].shape, env.action_space
+    ((5,), Discrete(5))
+    >>> done, ret = False, 0.0
+    >>> while not done:
+    ...     action = int(np.argmax(np.where(info["action_mask"], -obs["move_time"], -np.inf)))
+    ...     obs, reward, done, truncated, info = env.step(action)
+    ...     ret += reward
+    >>> "solution" in info or "failure" in info
+    True
+    """
+
+    env_id = "armtable/GoalOrdering-v0"
+
+    def __init__(
+        self,
+        *,
+        generator: InstanceGenerator | None = None,
+        reward: str | RewardFn = "greedy",
+        max_goals: int | None = None,
+        penalty: float | None = None,
+        viewer: CellViewer | None = None,
+        render_mode: str | None = None,
+        oracle_cache: int = 64,
+    ) -> None:
+        super().__init__(
+            generator=generator,
+            max_goals=max_goals,
+            penalty=penalty,
+            viewer=viewer,
+            render_mode=render_mode,
+            oracle_cache=oracle_cache,
+        )
+        self.reward_fn = make_reward(reward)
+        m, b = self.max_goals, self.bounds
+        self.action_space = spaces.Discrete(m)
+        self.observation_space = spaces.Dict(
+            {**b.goal_spaces(m), "move_time": b.box(0.0, b.time, (m,)), "action_mask": b.box(0.0, 1.0, (m,))}
+        )
+        self._near_vertex = np.zeros(0, dtype=int)
+        self._near_time = np.zeros(0)
+        self._allowed = np.zeros(m, dtype=bool)
+
+    def _refresh(self) -> None:
+        """GM's move to every unvisited goal: one batched oracle query."""
+        st, n = self.state, self.state.n_goals
+        self._near_vertex, self._near_time = np.full(n, -1), np.full(n, np.inf)
+        todo = st.unvisited()
+        if len(todo) and not st.done:
+            v, t = self.oracle.nearest(st.position, todo, home_check=len(todo) == 1)
+            self._near_vertex[todo], self._near_time[todo] = v, t
+        self._allowed = np.zeros(self.max_goals, dtype=bool)
+        self._allowed[:n] = self._near_vertex >= 0
+
+    def _begin(self, options: dict[str, Any]) -> None:
+        self._refresh()
+
+    def _mask(self) -> np.ndarray:
+        return self._allowed
+
+    def _apply(self, action: int) -> float:
+        st, oracle = self.state, self.oracle
+        vertex, t = int(self._near_vertex[action]), float(self._near_time[action])
+        q = oracle.configuration(action, vertex)
+        st.advance(action, vertex, q, t)
+        if st.visited.all():
+            st.go_home(float(move_cost(q, np.asarray(st.instance.home), st.instance.cell.max_speed)))
+            reward, path = self.reward_fn.completion(st, oracle)
+            self._complete(path)
+        else:
+            reward = self.reward_fn.transition(st, t)
+        self._refresh()
+        return reward
+
+    def _extra_observation(self) -> dict[str, np.ndarray]:
+        return {
+            "move_time": self._padded(self.bounds.clip_time(self._near_time)),
+            "action_mask": self.action_masks().astype(np.float32),
+        }
+
+    def _settings(self) -> dict[str, Any]:
+        return {"reward": self.reward_fn.name, "table_step_deg": 5.0, "placement": "gm"}

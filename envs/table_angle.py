@@ -1,0 +1,240 @@
+"""``armtable/TableAngle-v0``: the order is given, the agent places table and arm for each goal."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from envs.base import ArmTableEnv
+from envs.generator import ClusteredOrder, InstanceGenerator, OrderFn
+from envs.viewer import CellViewer
+from planners.candidates import table_angles
+from planners.search import HOME, move_cost
+from planners.solver import METHODS
+
+__all__ = ["TableAngleEnv"]
+
+
+class TableAngleEnv(ArmTableEnv):
+    """
+    ## Description
+
+    The coordination half of Gueta et al. (section IV-B): for a fixed order of the N goals,
+    choose for each goal the table angle and the arm's IK branch, so that the cycle home ->
+    goals -> home of straight joint-space moves is collision-free and its working time T is
+    minimal: the layered graph that the paper searches with GM and DM, walked by the agent one
+    stage per step. The order is by default the paper's first one (:class:`ClusteredOrder`:
+    face clusters ordered by 2-opt on their means, connecting goals, LKH inside each cluster),
+    or ``options["order"]``.
+
+    ## Action Space
+
+    ``Discrete(A * K)``, ``action = l * K + k``: table angle ``theta0(l) = -180 deg + 5 deg * l``
+    (eq. 2, A = 73 angles for the paper's table) and the k-th IK branch at that angle, branches
+    ranked by their move time from home (k = 0 is the branch a one-branch search keeps); K =
+    ``max_branches``. Allowed (``action_masks()``, also ``info["action_mask"]`` as int8) are the
+    slots holding a valid configuration of the current goal (reachable, inside the joint
+    limits, not touching the table) with a collision-free move from the current configuration
+    and, for the last goal, a collision-free move home. Any other action ends the episode with
+    ``-penalty``; branches ranked K or later are not offered.
+
+    ## Observation Space
+
+    A ``Dict`` of float32 vectors; M = ``max_goals``, C = A * K. The goal entries
+    ``goal_position``, ``goal_axis``, ``goal_face``, ``goal_valid``, ``visited``,
+    ``configuration`` and ``tcp_position`` are as in GoalOrdering-v0; then:
+
+    | key | shape | content |
+    |-----|-------|---------|
+    | ``next_goal`` | (M,) | one-hot of the goal to place now (zeros at the end) |
+    | ``order_rank`` | (M,) | (position in the order + 1) / N for real goals |
+    | ``candidate_move_time`` | (C,) | time (s) of the move from the current configuration to each slot |
+    | ``candidate_next_time`` | (C,) | from each slot, the quickest move to the following goal (or home), |
+    | | | collisions ignored: a lower bound on the next step's cost |
+    | ``action_mask`` | (C,) | the action mask as 0/1 |
+
+    Slots without a configuration are 0.
+
+    ## Rewards
+
+    Minus the time (s, eq. 3) of each move; the last step also pays the move home, so the
+    return of a full cycle is minus its T. A failing step (a masked action, or a dead end: no
+    allowed slot for the next goal) gets ``-penalty`` instead, by default ``(N + 1) * t_max``
+    (:func:`envs.reward.failure_penalty`).
+
+    ## Starting State
+
+    Home, no goal visited; the instance from ``options["instance"]`` or the generator (drawing
+    from ``np_random``), the order from ``options["order"]`` (goal indices or ids) or
+    ``order_fn``.
+
+    ## Episode End
+
+    As GoalOrdering-v0: terminated after N steps with ``info["solution"]`` (the agent's path,
+    ``armtable-solution/1``) and ``info["instance"]``, or at a failing step with
+    ``info["failure"]``.
+
+    ## Arguments
+
+    - ``generator``: an :class:`envs.generator.InstanceGenerator` (default
+      ``RandomInstanceGenerator()``).
+    - ``order_fn``: an :class:`envs.generator.OrderFn` (default ``ClusteredOrder()``).
+    - ``max_branches``: K, the IK branches offered per table angle (default 8; the paper's
+      cell has at most 12 to 18 at an angle, 95 % of them ranked below 8).
+    - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``: as
+      GoalOrdering-v0.
+
+    ## Version History
+
+    - v0: initial version.
+
+    ## Example
+
+    >>> import gymnasium as gym
+    >>> import numpy as np
+    >>> import envs
+    >>> from envs.generator import RandomInstanceGenerator
+    >>> env = gym.make("armtable/TableAngle-v0", generator=RandomInstanceGenerator(4, pool_size=1))
+    >>> obs, info = env.reset(seed=0)
+    >>> env.action_space, obs["candidate_move_time"].shape
+    (Discrete(584), (584,))
+    >>> done = False
+    >>> while not done:
+    ...     action = int(np.argmax(np.where(info["action_mask"], -obs["candidate_move_time"], -np.inf)))
+    ...     obs, reward, done, truncated, info = env.step(action)
+    >>> "solution" in info or "failure" in info
+    True
+    """
+
+    env_id = "armtable/TableAngle-v0"
+
+    def __init__(
+        self,
+        *,
+        generator: InstanceGenerator | None = None,
+        order_fn: OrderFn | None = None,
+        max_branches: int = 8,
+        max_goals: int | None = None,
+        penalty: float | None = None,
+        viewer: CellViewer | None = None,
+        render_mode: str | None = None,
+        oracle_cache: int = 64,
+    ) -> None:
+        super().__init__(
+            generator=generator,
+            max_goals=max_goals,
+            penalty=penalty,
+            viewer=viewer,
+            render_mode=render_mode,
+            oracle_cache=oracle_cache,
+        )
+        if max_branches < 1:
+            raise ValueError(f"max_branches must be >= 1, got {max_branches}")
+        self.order_fn = order_fn or ClusteredOrder()
+        self.max_branches = int(max_branches)
+        table = self.generator.cell.table
+        self.angles = table_angles(table.lower, table.upper, METHODS["dm"].step)
+        m, c, b = self.max_goals, len(self.angles) * self.max_branches, self.bounds
+        self.n_slots = c
+        self.action_space = spaces.Discrete(c)
+        self.observation_space = spaces.Dict(
+            {
+                **b.goal_spaces(m),
+                "next_goal": b.box(0.0, 1.0, (m,)),
+                "order_rank": b.box(0.0, 1.0, (m,)),
+                "candidate_move_time": b.box(0.0, b.time, (c,)),
+                "candidate_next_time": b.box(0.0, b.time, (c,)),
+                "action_mask": b.box(0.0, 1.0, (c,)),
+            }
+        )
+        self.order = np.zeros(0, dtype=int)
+        self._order_source = ""
+        self._slot_vertex = np.full(c, -1)
+        self._allowed = np.zeros(c, dtype=bool)
+        self._move_time = np.zeros(c)
+        self._next_time = np.zeros(c)
+
+    def _read_order(self, order: Sequence[int | str]) -> np.ndarray:
+        inst = self.state.instance
+        ids = {gid: i for i, gid in enumerate(inst.goal_ids())}
+        try:
+            out = np.array([ids[g] if isinstance(g, str) else int(g) for g in order], dtype=int)
+        except (KeyError, TypeError, ValueError) as e:
+            raise ValueError(f"options['order']: not goal indices or ids of {inst.name!r}: {e!r}") from None
+        if sorted(out.tolist()) != list(range(inst.n_goals)):
+            raise ValueError(f"options['order']: not a permutation of the {inst.n_goals} goals of {inst.name!r}")
+        return out
+
+    def _begin(self, options: dict[str, Any]) -> None:
+        angles = self.oracle.angles
+        if len(angles) != len(self.angles) or not np.allclose(angles, self.angles):
+            raise ValueError("the instance's table angles differ from the env's (another table range)")
+        given = options.get("order")
+        self.order = self._read_order(given) if given is not None else self.oracle.order(self.order_fn).copy()
+        self._order_source = "options['order']" if given is not None else repr(self.order_fn)
+        self._refresh()
+
+    def _refresh(self) -> None:
+        """The slots of the next goal and their features: one batched oracle query."""
+        st, oracle, k = self.state, self.oracle, self.max_branches
+        s, n = len(st.order), st.n_goals
+        self._slot_vertex = np.full(self.n_slots, -1)
+        self._allowed = np.zeros(self.n_slots, dtype=bool)
+        self._move_time = np.zeros(self.n_slots)
+        self._next_time = np.zeros(self.n_slots)
+        if s == n or st.done:
+            return
+        goal = int(self.order[s])
+        vertices, slots = oracle.slots(goal, k)
+        self._slot_vertex[slots] = vertices
+        self._allowed[slots] = oracle.free(st.position, goal, k, home_check=s == n - 1)
+        self._move_time[slots] = oracle.move_times(st.position, goal)[vertices]
+        following = int(self.order[s + 1]) if s + 1 < n else HOME
+        self._next_time[slots] = oracle.next_min_times(goal, following)[vertices]
+
+    def _mask(self) -> np.ndarray:
+        return self._allowed
+
+    def _apply(self, action: int) -> float:
+        st = self.state
+        speed, home = st.instance.cell.max_speed, np.asarray(st.instance.home)
+        goal, vertex = int(self.order[len(st.order)]), int(self._slot_vertex[action])
+        q = self.oracle.configuration(goal, vertex)
+        t = float(move_cost(st.configuration, q, speed))
+        st.advance(goal, vertex, q, t)
+        reward = -t
+        if st.visited.all():
+            t_home = float(move_cost(q, home, speed))
+            st.go_home(t_home)
+            self._complete(np.array(st.path))
+            reward -= t_home
+        self._refresh()
+        return reward
+
+    def slot_of(self, goal: int, vertex: int) -> int:
+        """The action that places ``goal`` at its vertex ``vertex`` of the oracle's graph (-1 if none)."""
+        vertices, slots = self.oracle.slots(goal, self.max_branches)
+        hit = np.flatnonzero(vertices == vertex)
+        return int(slots[hit[0]]) if len(hit) else -1
+
+    def _extra_observation(self) -> dict[str, np.ndarray]:
+        st, b, n = self.state, self.bounds, self.state.n_goals
+        s = len(st.order)
+        next_goal = np.zeros(self.max_goals, dtype=np.float32)
+        if s < n and not st.done:
+            next_goal[self.order[s]] = 1.0
+        rank = np.zeros(self.max_goals, dtype=np.float32)
+        rank[self.order] = (np.arange(n) + 1) / n
+        return {
+            "next_goal": next_goal,
+            "order_rank": rank,
+            "candidate_move_time": b.clip_time(self._move_time),
+            "candidate_next_time": b.clip_time(self._next_time),
+            "action_mask": self.action_masks().astype(np.float32),
+        }
+
+    def _settings(self) -> dict[str, Any]:
+        return {"order": self._order_source, "max_branches": self.max_branches, "table_step_deg": 5.0}
