@@ -236,6 +236,10 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--fps", type=int, default=20, help="frames per second of the GIF (default 20)")
     a.add_argument("--step", type=float, default=0.05, help="working time between frames in s (default 0.05)")
     a.set_defaults(func=_cmd_animate)
+
+    from experiments.cli import register as register_experiments
+
+    register_experiments(sub)
     return parser
 
 

@@ -1,0 +1,82 @@
+"""The ``experiments`` subcommand: ``run`` a suite into a folder, ``report`` a folder again.
+
+::
+
+    armtable experiments run SUITE --out DIR [--workers W] [--backend local|ray] [--time-limit S] [--seeds K]
+    armtable experiments report DIR
+
+``SUITE`` is a built-in suite name (``paper``, ``learning``) or a suite YAML file. Handlers
+raise :class:`planners.fileio.InputError` for bad input (the caller prints one line, exits 2)
+and let ``KeyboardInterrupt`` through after keeping every finished run. ``run`` returns 0 when
+every run gave a valid solution and 1 when some failed (their errors are in results.csv).
+
+Wire it into a parser with :func:`register`; ``python -m experiments ...`` does the same alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+
+from planners.fileio import InputError
+
+__all__ = ["register"]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from experiments.records import read_results
+    from experiments.runner import Runner, RunnerOptions
+
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
+    options = RunnerOptions(backend=args.backend, time_limit=args.time_limit, seeds=args.seeds, progress=not args.quiet)
+    if args.workers is not None:
+        options = dataclasses.replace(options, workers=args.workers)
+    csv_path = Runner(args.suite, args.out, options).run()
+    rows = read_results(csv_path)
+    failed = sum(not r.valid for r in rows)
+    print(f"{len(rows)} runs, {failed} failed: {csv_path}, {csv_path.with_name('report.md')}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from experiments.report import build_report
+
+    print(build_report(args.dir), file=sys.stderr)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``experiments run`` and ``experiments report`` to ``subparsers``; returns the new parser.
+
+    Each leaf sets ``func`` (``args.func(args)`` returns the exit code).
+    """
+    e = subparsers.add_parser("experiments", help="run comparison suites (paper's Table II, learning) and report")
+    sub = e.add_subparsers(dest="experiments_command", required=True)
+
+    r = sub.add_parser("run", help="run a suite into a folder; rerun to resume")
+    r.add_argument("suite", help="built-in suite (paper, learning) or a suite YAML file")
+    r.add_argument("--out", required=True, help="output folder (results.csv, report.md, figures, runs/)")
+    r.add_argument("--workers", type=_positive_int, help="parallel runs (default: the CPUs available)")
+    backends = "local worker processes (default) or Ray ($ARMTABLE_RAY_ADDRESS, else a local Ray)"
+    r.add_argument("--backend", choices=["local", "ray"], default="local", help=backends)
+    r.add_argument("--time-limit", type=float, help="calc-time limit per run in s, for every method (overrides suite)")
+    r.add_argument("--seeds", type=_positive_int, help="solver seeds 0..K-1 (overrides the suite's seeds)")
+    r.add_argument("--quiet", action="store_true", help="no progress display")
+    r.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("report", help="rebuild report.md and the figures from DIR/results.csv")
+    p.add_argument("dir", help="output folder of `experiments run`")
+    p.set_defaults(func=_cmd_report)
+    return e

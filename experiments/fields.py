@@ -1,0 +1,111 @@
+"""Typed access to parsed YAML mappings that fails with one-line errors naming the field.
+
+Every accessor raises :class:`planners.fileio.InputError` ``"<file>: <field path>: <reason>"``,
+the field path written like ``methods[2].max_orders``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from planners.fileio import InputError
+
+__all__ = ["Fields"]
+
+
+class Fields:
+    """A mapping read from ``source`` at field path ``path``; unknown keys are an error."""
+
+    def __init__(self, data: Any, source: str, path: str, allowed: Sequence[str]) -> None:
+        if not isinstance(data, dict):
+            raise InputError(source, path or "(top level)", f"expected a mapping, got {_kind(data)}")
+        self.data, self.source, self.path = data, source, path
+        unknown = [str(k) for k in data if k not in allowed]
+        if unknown:
+            raise self.error(unknown[0], f"unknown field; known: {', '.join(allowed)}")
+
+    def name(self, key: str) -> str:
+        """The field path of ``key``."""
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str, reason: str) -> InputError:
+        return InputError(self.source, self.name(key), reason)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self.data.get(key, default)
+
+    def string(self, key: str, default: str | None = None) -> str:
+        value = self.data.get(key, default)
+        if value is None:
+            raise self.error(key, "missing")
+        if not isinstance(value, str) or not value.strip():
+            raise self.error(key, f"expected a non-empty string, got {value!r}")
+        return value
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.data.get(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"expected true or false, got {value!r}")
+        return value
+
+    def number(self, key: str, default: float | None) -> float | None:
+        """A finite number > 0, or ``default`` when absent."""
+        value = self.data.get(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise self.error(key, f"expected a number, got {value!r}")
+        if value <= 0:
+            raise self.error(key, f"must be > 0, got {value}")
+        return float(value)
+
+    def real(self, key: str) -> float:
+        """A finite number (its range is the caller's to check)."""
+        value = self.data.get(key)
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise self.error(key, f"expected a number, got {value!r}")
+        return float(value)
+
+    def integer(self, key: str, default: int | None, *, minimum: int = 0) -> int | None:
+        value = self.data.get(key, default)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {value!r}")
+        if value < minimum:
+            raise self.error(key, f"must be >= {minimum}, got {value}")
+        return value
+
+    def integers(self, key: str, default: Sequence[int] | None = None, *, minimum: int = 0) -> tuple[int, ...]:
+        """An integer or a non-empty list of distinct integers, as a tuple."""
+        value = self.data.get(key, default)
+        if value is None:
+            raise self.error(key, "missing")
+        values = value if isinstance(value, list | tuple) else [value]
+        if not values:
+            raise self.error(key, "empty list")
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise self.error(key, f"expected integers, got {v!r}")
+            if v < minimum:
+                raise self.error(key, f"must be >= {minimum}, got {v}")
+        if len(set(values)) != len(values):
+            raise self.error(key, f"repeated values in {list(values)}")
+        return tuple(values)
+
+    def items(self, key: str) -> list[tuple[str, Any]]:
+        """A non-empty list: ``(field path of the item, item)`` pairs."""
+        value = self.data.get(key)
+        if value is None:
+            raise self.error(key, "missing")
+        if not isinstance(value, list) or not value:
+            raise self.error(key, f"expected a non-empty list, got {_kind(value)}")
+        return [(f"{self.name(key)}[{i}]", v) for i, v in enumerate(value)]
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, list):
+        return "an empty list" if not value else "a list"
+    return repr(value) if isinstance(value, str | int | float | bool) or value is None else type(value).__name__

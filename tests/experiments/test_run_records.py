@@ -1,0 +1,67 @@
+"""A run's record: a solution the verifier rejects is a failed row, never a silent result."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from experiments.plan import RunSpec, make_run_id
+from experiments.records import RunRecord
+from experiments.suite import InstanceRef
+from experiments.worker import record_solution
+from planners.solver import Solver
+
+
+@pytest.fixture(scope="module")
+def solved():
+    ref = InstanceRef("random", "random_n6_s4", 6, seed=4)
+    settings = {"method": "gm", "time_limit": 60.0, "one_branch": False, "max_orders": 2}
+    spec = RunSpec(make_run_id(ref, settings, 0), ref, "gm", settings, 0)
+    instance = ref.build()
+    solution = Solver(instance, spec.solver_options()).solve()
+    return spec, instance, solution
+
+
+def _record(solved, data):
+    spec, instance, solution = solved
+    return record_solution(spec, instance, data, solution.stats, {"setup_time_s": 0.1, "search_time_s": 0.2}).record
+
+
+def test_a_valid_solution_is_an_ok_row(solved):
+    record = _record(solved, solved[2].to_dict())
+    assert record.status == "ok" and record.valid and record.error == ""
+    assert record.calc_time_s == pytest.approx(0.3)
+    assert record.solution == f"solutions/{record.run_id}.json"
+    assert RunRecord.from_json(record.to_json()) == record
+
+
+@pytest.mark.parametrize("tamper", ["working_time", "goal", "limits"])
+def test_a_solution_the_verifier_rejects_is_a_failed_row(solved, tamper):
+    data = copy.deepcopy(solved[2].to_dict())
+    if tamper == "working_time":
+        data["working_time_s"] *= 0.9
+    elif tamper == "goal":
+        data["path"][2][3] += 0.05
+    else:
+        data["path"][1][2] = 10.0
+    record = _record(solved, data)
+    assert record.status == "invalid" and not record.valid
+    assert record.error.startswith("verifier: ")
+    assert {"working_time": "working_time_s", "goal": "TCP off the goal", "limits": "outside its limits"}[tamper] in (
+        record.error
+    )
+    assert record.to_row()["valid"] == "false"
+
+
+def test_no_solution_is_an_infeasible_row(solved):
+    record = _record(solved, None)
+    assert record.status == "infeasible" and not record.valid and "no collision-free path" in record.error
+    assert record.working_time_s is None and record.to_row()["working_time_s"] == ""
+
+
+def test_record_status_and_validity_must_agree():
+    with pytest.raises(ValueError, match="contradicts"):
+        RunRecord("x", "obj1", 25, "gm", {}, 0, "ok", False)
+    with pytest.raises(ValueError):
+        RunRecord.from_json({"format": "armtable-run/1", "run_id": "x"})

@@ -1,0 +1,142 @@
+"""The runner end to end: outputs, verified solutions, Ctrl-C and resume, agents, the CLI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import subprocess
+import sys
+
+import pytest
+
+from experiments.cli import register
+from experiments.records import CSV_COLUMNS, read_results
+from experiments.runner import Runner, RunnerOptions
+from experiments.suite import InstanceRef
+from planners.fileio import InputError, read_json
+from planners.instance import load_instance
+from planners.verify import verify_solution
+
+
+def test_tiny_suite_end_to_end(local_run):
+    rows = read_results(local_run / "results.csv")
+    assert [(r.instance, r.method) for r in rows] == [
+        ("random_n6_s4", "gm"), ("random_n6_s4", "rs_gm1"), ("random_n8_s4", "gm"), ("random_n8_s4", "rs_gm1"),
+    ]  # fmt: skip
+    header = (local_run / "results.csv").read_text().splitlines()[0].split(",")
+    assert tuple(header) == CSV_COLUMNS
+    for r in rows:
+        assert r.valid and r.status == "ok" and r.error == ""
+        assert r.n_goals == int(r.instance.split("_")[1][1:])
+        assert json.loads(json.dumps(r.settings))["max_orders"] == 2 and r.orders_tried <= 2
+        assert r.calc_time_s > 0 and r.working_time_s > 0
+        # Every solution on disk is valid for the instance on disk, with the T of its row.
+        instance = load_instance(local_run / "instances" / f"{r.instance}.json")
+        solution = read_json(local_run / r.solution)
+        verdict = verify_solution(instance, solution, check_collisions=False)
+        assert verdict.valid, verdict.errors
+        assert verdict.working_time == pytest.approx(r.working_time_s, rel=1e-12)
+    assert InstanceRef("random", "random_n6_s4", 6, seed=4).build().to_dict() == read_json(
+        local_run / "instances" / "random_n6_s4.json"
+    )
+    assert len(list((local_run / "runs").glob("*.json"))) == 4
+    for name in ("report.md", "fig6_working_time.png", "fig7_calc_time.png", "scaling_calc_time.png"):
+        assert (local_run / name).stat().st_size > 1000, name
+    assert "| gm |" in (local_run / "report.md").read_text()
+
+
+def test_ctrl_c_keeps_finished_runs_and_a_rerun_completes_the_rest(tiny_suite, local_run, tmp_path):
+    out = tmp_path / "out"
+    first: list[str] = []
+
+    def interrupt_after_one(record):
+        first.append(record.run_id)
+        raise KeyboardInterrupt
+
+    runner = Runner(str(tiny_suite), out, RunnerOptions(workers=2, progress=False), on_record=interrupt_after_one)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run()
+    assert multiprocessing.active_children() == [], "the worker processes were not stopped"
+    stored = {p.stem: p.stat().st_mtime_ns for p in (out / "runs").glob("*.json")}
+    assert list(stored) == first
+    assert [r.run_id for r in read_results(out / "results.csv")] == first  # the CSV is current at the stop
+    (out / "runs" / ".left-by-a-kill.json.tmp").write_text("{")
+
+    second: list[str] = []
+    Runner(
+        str(tiny_suite), out, RunnerOptions(workers=1, progress=False), on_record=lambda r: second.append(r.run_id)
+    ).run()
+    assert len(second) == 3 and first[0] not in second, "a finished run was recomputed"
+    assert {p.stem: p.stat().st_mtime_ns for p in (out / "runs").glob(first[0] + ".json")} == stored
+    assert not list((out / "runs").glob(".*.tmp"))
+    rows = read_results(out / "results.csv")
+    assert len(rows) == 4 and len({r.run_id for r in rows}) == 4 and all(r.valid for r in rows)
+    # Same answers as the uninterrupted run (order of rows, T, orders).
+    reference = read_results(local_run / "results.csv")
+    assert [(r.run_id, r.working_time_s, r.orders_tried) for r in rows] == [
+        (r.run_id, r.working_time_s, r.orders_tried) for r in reference
+    ]
+
+    # A torn record (a kill mid-write outside write_atomic) and a failed run are to be redone; nothing else.
+    ids = [r.run_id for r in rows]
+    (out / "runs" / f"{ids[0]}.json").write_text('{"format": "armtable-')
+    errored = json.loads((out / "runs" / f"{ids[1]}.json").read_text())
+    errored.update(status="error", valid=False, error="MemoryError: ")
+    (out / "runs" / f"{ids[1]}.json").write_text(json.dumps(errored))
+    assert [s.run_id for s in runner.todo()] == ids[:2]
+
+
+def test_agent_entries_fail_clearly_after_the_baselines_ran(tmp_path):
+    suite = tmp_path / "agents.yaml"
+    suite.write_text("""\
+instances: [{random: {goals: 6, seeds: 4}}]
+methods:
+  - {method: gm, max_orders: 2}
+  - {agent: checkpoints/ppo.zip, label: ppo}
+""")  # fmt: skip
+    with pytest.raises(InputError, match=r"agents are not available yet \(issue 5\): entries ppo") as info:
+        Runner(str(suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
+    assert info.value.source == str(suite)
+    rows = {r.method: r for r in read_results(tmp_path / "out" / "results.csv")}
+    assert rows["gm"].valid
+    assert not rows["ppo"].valid and rows["ppo"].status == "unavailable"
+    assert rows["ppo"].error == "agents are not available yet (issue 5)"
+    assert "agents are not available yet" in (tmp_path / "out" / "report.md").read_text()
+    assert len(list((tmp_path / "out" / "runs").glob("*.json"))) == 1  # the agent run is not stored as done
+
+
+def test_cli_handlers_raise_input_errors_and_python_m_prints_one_line(tmp_path, tiny_suite):
+    parser = argparse.ArgumentParser(prog="armtable")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["experiments", "run", "nonexistent", "--out", str(tmp_path / "o")])
+    with pytest.raises(InputError, match="SUITE"):
+        args.func(args)
+    args = parser.parse_args(["experiments", "run", str(tiny_suite), "--out", str(tmp_path), "--time-limit", "0"])
+    with pytest.raises(InputError, match="--time-limit"):
+        args.func(args)
+    args = parser.parse_args(["experiments", "report", str(tmp_path / "empty")])
+    with pytest.raises(InputError, match=r"results\.csv: no such file"):
+        args.func(args)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("instances: [obj1]\nmethods: [{method: gm, max_orders: -2}]\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "experiments", "run", str(bad), "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [
+        f"experiments: error: {bad}: methods[0].max_orders: must be >= 1, got -2"
+    ]
+
+
+def test_a_second_runner_on_the_same_folder_is_refused(tmp_path, tiny_suite):
+    from experiments.store import RunStore
+
+    store = RunStore(tmp_path / "out")
+    store.lock()
+    try:
+        with pytest.raises(InputError, match="another `experiments run`"):
+            Runner(str(tiny_suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
+    finally:
+        store.unlock()
