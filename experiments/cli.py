@@ -10,7 +10,7 @@ raise :class:`planners.fileio.InputError` for bad input (the caller prints one l
 and let ``KeyboardInterrupt`` through after keeping every finished run. ``run`` returns 0 when
 every run gave a valid solution and 1 when some failed (their errors are in results.csv).
 
-Wire it into a parser with :func:`register`; ``python -m experiments ...`` does the same alone.
+Wire it into a parser with :func:`register`; ``armtable experiments ...`` is the command.
 """
 
 from __future__ import annotations
