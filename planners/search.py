@@ -32,10 +32,13 @@ from planners.candidates import CandidateSet
 from planners.cell import Cell
 from planners.collision import CellBoxes, configurations_collide, moves_collide
 
-__all__ = ["HOME", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
+__all__ = ["HOME", "VIA", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
 
 #: Goal index used for the home configuration in a :class:`SearchGraph`.
 HOME = -1
+#: Goal index of a via stage: the arm in its home pose (above the workpiece) at any table angle,
+#: an intermediate configuration for a move that has no collision-free straight line.
+VIA = -2
 
 
 def move_cost(q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray) -> np.ndarray:
@@ -52,7 +55,8 @@ class SearchResult:
     first stage (1..N+1) that no collision-free move could reach, when ``path`` is None.
     ``lazy_rounds`` counts DM's rounds of lazy collision checking, or GM's backtracks.
     ``cut_off`` is True when DM stopped because the order cannot beat its ``cutoff``; then
-    ``working_time`` is a lower bound on the order's T, not its T.
+    ``working_time`` is a lower bound on the order's T, not its T. ``stages`` is the goal index
+    of every path row when the solver inserted via stages (``VIA``), else None.
     """
 
     path: np.ndarray | None
@@ -61,6 +65,7 @@ class SearchResult:
     failed_stage: int | None = None
     lazy_rounds: int = 0
     cut_off: bool = False
+    stages: list[int] | None = None
 
 
 @dataclass
@@ -81,6 +86,7 @@ class SearchGraph:
     free_spin: np.ndarray | None = None
     spin_step: float = float(np.deg2rad(90.0))
     q: list[np.ndarray] = field(init=False)
+    via_q: np.ndarray = field(init=False)
     angle_index: list[np.ndarray] = field(init=False)
     branch_rank: list[np.ndarray] = field(init=False)
     checks: int = field(init=False, default=0)
@@ -108,6 +114,8 @@ class SearchGraph:
             self.q.append(q)
             self.angle_index.append(a_idx)
             self.branch_rank.append(rank)
+        via = np.column_stack([cand.angles, np.tile(self.home[1:], (len(cand.angles), 1))])
+        self.via_q = via[~configurations_collide(self.cell, via, self._boxes)]
 
     def _spin_variants(self, q: np.ndarray, a_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Every configuration of a free-spin goal turned about its approach axis.
@@ -141,13 +149,17 @@ class SearchGraph:
         return self.cell.max_speed
 
     def vertices(self, goal: int) -> np.ndarray:
-        """``(V, 7)`` configurations of ``goal`` (``HOME`` gives the home configuration)."""
-        return self.home[None] if goal == HOME else self.q[goal]
+        """``(V, 7)`` configurations of ``goal`` (``HOME``: the home configuration; ``VIA``: via points)."""
+        if goal == HOME:
+            return self.home[None]
+        return self.via_q if goal == VIA else self.q[goal]
 
     def select(self, goal: int, angle_indices: np.ndarray | None = None, one_branch: bool = False) -> np.ndarray:
         """Vertex indices of ``goal`` at the given table-angle indices (all if None)."""
         if goal == HOME:
             return np.zeros(1, dtype=int)
+        if goal == VIA:
+            return np.arange(len(self.via_q))
         keep = np.ones(len(self.q[goal]), dtype=bool)
         if angle_indices is not None:
             keep &= np.isin(self.angle_index[goal], angle_indices)

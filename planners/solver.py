@@ -29,7 +29,7 @@ from planners.candidates import goal_candidates, table_angles
 from planners.instance import Instance
 from planners.kinematics import tcp_pose
 from planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
-from planners.search import SearchGraph, SearchResult, dijkstra_search, greedy_search
+from planners.search import HOME, VIA, SearchGraph, SearchResult, dijkstra_search, greedy_search
 from planners.transforms import invert_transform
 
 __all__ = [
@@ -88,6 +88,9 @@ class SolverOptions:
     seed : seed of LKH inside the clusters.
     max_orders : stop after this many orders (None: no limit).
     spin_step : sampling step (rad) of the tool spin of goals marked ``free_spin``.
+    via_points : when a move has no collision-free straight line at all, route it through a
+        via point (the arm's home pose above the workpiece, at any table angle) instead of
+        giving up on the order.
     """
 
     method: str = "rs_dm1"
@@ -96,6 +99,7 @@ class SolverOptions:
     seed: int = 0
     max_orders: int | None = None
     spin_step: float = float(np.deg2rad(90.0))
+    via_points: bool = True
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -108,7 +112,11 @@ class SolverOptions:
 
 @dataclass
 class Solution:
-    """A solved instance: the order (goal indices), the path ``(N + 2, 7)`` and statistics."""
+    """A solved instance: the order (goal indices), the path ``(N + 2 + vias, 7)`` and statistics.
+
+    ``stages`` gives the goal index of every path row (``HOME``, goals, ``VIA``) when the path
+    has via points; None means rows 1..N are the goals of ``order``.
+    """
 
     instance: Instance
     method: str
@@ -118,6 +126,7 @@ class Solution:
     calc_time: float
     settings: dict[str, Any]
     stats: dict[str, Any] = field(default_factory=dict)
+    stages: list[int] | None = None
 
     @property
     def feasible(self) -> bool:
@@ -134,7 +143,11 @@ class Solution:
             "method": self.method,
             "order": [ids[i] for i in self.order],
             "path": [[float(x) for x in row] for row in self.path],
-            "at_goal": list(range(1, len(self.order) + 1)),
+            "at_goal": (
+                [r for r, goal in enumerate(self.stages) if goal >= 0]
+                if self.stages is not None
+                else list(range(1, len(self.order) + 1))
+            ),
             "working_time_s": float(self.working_time),
             "calc_time_s": float(self.calc_time),
             "settings": self.settings,
@@ -180,7 +193,30 @@ class Solver:
         return dijkstra_search(self.graph, order, selections, upper_bound=bound)
 
     def solve_order(self, order: Sequence[int]) -> SearchResult:
-        """Configurations for a fixed goal order (goal indices) by the configured method."""
+        """Configurations for a fixed goal order (goal indices) by the configured method.
+
+        With ``via_points``, a stage that no collision-free straight move reaches gets a via
+        stage before it and the search is repeated (at most one via per move); the result's
+        ``stages`` then names every path row.
+        """
+        stages = list(order)
+        first: SearchResult | None = None
+        for _ in range(len(order) + 2):  # at most one via per move
+            result = self._solve_stages(stages)
+            first = first or result
+            s = result.failed_stage  # stage s is stages[s - 1]; s = len + 1 is the way home
+            if result.path is not None or not self.options.via_points or s is None:
+                break
+            if (s <= len(stages) and stages[s - 1] == VIA) or (s >= 2 and stages[s - 2] == VIA):
+                break  # the via point itself is unreachable, or the move already has one
+            stages.insert(s - 1, VIA)
+        if result.path is None:
+            return first  # report the straight move that failed, not the via that did not help
+        if VIA in stages:
+            result.stages = [HOME, *stages, HOME]
+        return result
+
+    def _solve_stages(self, order: Sequence[int]) -> SearchResult:
         g, m, one = self.graph, self.method, self.options.one_branch
         if m.rough_step is None:
             selections = [g.select(i, one_branch=one) for i in order]
@@ -208,10 +244,13 @@ class Solver:
 
     def _note_failure(self, order: Sequence[int], result: SearchResult) -> None:
         ids = self.instance.goal_ids()
-        s = result.failed_stage or 0
-        src = "home" if s <= 1 else ids[order[s - 2]]
-        dst = "home" if s > len(order) else ids[order[s - 1]]
-        self.failures[f"{src} -> {dst}"] += 1
+        stages = result.stages or [HOME, *order, HOME]
+        s = min(result.failed_stage or 1, len(stages) - 1)
+
+        def name(goal: int) -> str:
+            return "home" if goal == HOME else "via" if goal == VIA else ids[goal]
+
+        self.failures[f"{name(stages[s - 1])} -> {name(stages[s])}"] += 1
 
     # ------------------------------------------------------------------ outer loop
     def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
@@ -280,7 +319,8 @@ class Solver:
             stats["failed_moves"] = dict(self.failures.most_common())
             return Solution(inst, opts.method, None, None, np.inf, calc_time, settings, stats)
         stats["cluster_order"] = [faces[c] for c in best[1]]
-        return Solution(inst, opts.method, best[2], best[3].path, best[0], calc_time, settings, stats)
+        stats["via_points"] = 0 if best[3].stages is None else best[3].stages.count(VIA)
+        return Solution(inst, opts.method, best[2], best[3].path, best[0], calc_time, settings, stats, best[3].stages)
 
 
 def stderr_progress(message: str) -> None:

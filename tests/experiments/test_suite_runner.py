@@ -106,7 +106,7 @@ methods:
     assert len(list((tmp_path / "out" / "runs").glob("*.json"))) == 1  # the agent run is not stored as done
 
 
-def test_cli_handlers_raise_input_errors_and_python_m_prints_one_line(tmp_path, tiny_suite):
+def test_cli_handlers_raise_input_errors_and_the_cli_prints_one_line(tmp_path, tiny_suite):
     parser = argparse.ArgumentParser(prog="armtable")
     register(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(["experiments", "run", "nonexistent", "--out", str(tmp_path / "o")])
@@ -121,13 +121,11 @@ def test_cli_handlers_raise_input_errors_and_python_m_prints_one_line(tmp_path, 
     bad = tmp_path / "bad.yaml"
     bad.write_text("instances: [obj1]\nmethods: [{method: gm, max_orders: -2}]\n")
     proc = subprocess.run(
-        [sys.executable, "-m", "experiments", "run", str(bad), "--out", str(tmp_path / "o")],
+        [sys.executable, "-m", "armtable.cli", "experiments", "run", str(bad), "--out", str(tmp_path / "o")],
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [
-        f"experiments: error: {bad}: methods[0].max_orders: must be >= 1, got -2"
-    ]
+    assert proc.stderr.strip().splitlines() == [f"armtable: error: {bad}: methods[0].max_orders: must be >= 1, got -2"]
 
 
 def test_a_second_runner_on_the_same_folder_is_refused(tmp_path, tiny_suite):
