@@ -18,8 +18,7 @@ import numpy as np
 from planners.cell import Cell, default_cell
 from planners.generator import random_instance
 from planners.instance import FACES, Instance
-from planners.ordering import cluster_by_face, order_clusters
-from planners.solver import Solver, home_position_in_object
+from planners.solver import Solver
 
 __all__ = ["ClusteredOrder", "FixedInstanceGenerator", "InstanceGenerator", "OrderFn", "RandomInstanceGenerator"]
 
@@ -148,7 +147,4 @@ class ClusteredOrder(OrderFn):
         return "ClusteredOrder()"
 
     def __call__(self, solver: Solver) -> np.ndarray:
-        inst = solver.instance
-        positions = inst.goal_positions()
-        means = np.array([positions[idx].mean(axis=0) for idx in cluster_by_face(inst.faces()).values()])
-        return np.asarray(solver.order_for(order_clusters(means, home_position_in_object(inst))), dtype=int)
+        return np.asarray(solver.order_for(solver.reference_cluster_order()), dtype=int)

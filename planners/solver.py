@@ -234,6 +234,16 @@ class Solver:
         # The rough path lies inside the windows, so it bounds the smooth search.
         return self._search(m.search, order, selections, rough.working_time)
 
+    def reference_cluster_order(self) -> list[int]:
+        """The reference TSP (IV-A-2-b): clusters ordered by 2-opt on their mean vectors.
+
+        Cluster indices follow :func:`planners.ordering.cluster_by_face`'s key order.
+        """
+        inst = self.instance
+        positions = inst.goal_positions()
+        means = np.array([positions[idx].mean(axis=0) for idx in cluster_by_face(inst.faces()).values()])
+        return order_clusters(means, home_position_in_object(inst))
+
     def order_for(self, cluster_order: Sequence[int]) -> np.ndarray:
         """The goal order (indices) of a cluster order, by the paper's connecting rule and LKH."""
         inst = self.instance
@@ -258,11 +268,8 @@ class Solver:
         say = progress or (lambda msg: None)
         start = time.perf_counter()
         opts, inst = self.options, self.instance
-        clusters = cluster_by_face(inst.faces())
-        faces = list(clusters)
-        positions = inst.goal_positions()
-        means = np.array([positions[idx].mean(axis=0) for idx in clusters.values()])
-        current = order_clusters(means, home_position_in_object(inst))
+        faces = list(cluster_by_face(inst.faces()))
+        current = self.reference_cluster_order()
         best: tuple[float, list[int], list[int], SearchResult] | None = None
         tried: set[tuple[int, ...]] = set()
         infeasible = 0
