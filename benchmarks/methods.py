@@ -4,9 +4,9 @@
                                  [--time-limit S] [--out benchmarks/results/methods.json]
 
 Prints one row per (object, method): T, calc time, orders tried, and the ratio of each
-method's calc time to GM's on the same object, measured in the same run. Also times one
-search on the first (reference) order, DM against GM, which is the paper's 30-50x figure.
-Every solution is checked by the shared verifier (python-fcl). Results go to a JSON file
+method's calc time to GM's on the same object, measured in the same run (one search on the
+same order, DM against GM, is the ``search`` section of ``benchmarks/run.py``). Every solution
+is checked by the shared verifier (python-fcl). Results go to a JSON file
 (written atomically) so that a later change can be compared with this one.
 """
 
@@ -47,7 +47,6 @@ def main() -> int:
             setup = time.perf_counter() - start
             solution = solver.solve()
             calc = setup + solution.calc_time
-            first_order = [int(i) for i in solver.order_for(list(range(5)))]
             valid = None
             if solution.feasible and not args.no_verify:
                 valid = verify_solution(instance, solution.to_dict()).valid
@@ -63,7 +62,6 @@ def main() -> int:
                 "orders_infeasible": solution.stats["orders_infeasible"],
                 "collision_checks": solution.stats["collision_checks"],
                 "valid": valid,
-                "first_order_len": len(first_order),
             }
             rows.append(row)
             t = f"{solution.working_time:8.4f}" if solution.feasible else f"{'none':>8}"

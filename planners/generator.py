@@ -84,8 +84,8 @@ def _draw_face_goals(
     margin: float,
     rng: np.random.Generator,
     random_spin: bool,
-) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` random goal poses ``(n, 4, 4)`` on one face, and their positions ``(n, 3)``."""
+) -> np.ndarray:
+    """``n`` random goal poses ``(n, 4, 4)`` on one face (workpiece bottom centre at the origin)."""
     u = rng.uniform(-1.0, 1.0, size=n)
     v = rng.uniform(-1.0, 1.0, size=n)
     spin = rng.uniform(-np.pi, np.pi, size=n) if random_spin else np.zeros(n)
@@ -99,7 +99,7 @@ def _draw_face_goals(
         pos[:, 1 - axis] = u * (half[1 - axis] - margin)
         pos[:, 2] = margin + 0.5 * (v + 1.0) * (height - 2.0 * margin)
     poses = np.array([transform(face_goal_rotation(face, s), p) for s, p in zip(spin, pos, strict=True)])
-    return poses, pos
+    return poses
 
 
 def random_instance(
@@ -133,18 +133,18 @@ def random_instance(
     width = max(2, len(str(n_goals)))
     goals: list[Goal] = []
     for face, wanted in zip(faces, per_face, strict=True):
-        kept: list[tuple[np.ndarray, np.ndarray]] = []
+        kept: list[np.ndarray] = []
         for _ in range(max_draws):
             if len(kept) >= wanted:
                 break
             batch = max(2 * (wanted - len(kept)), 4)
-            poses, pos = _draw_face_goals(face, batch, half, height, offset, margin, rng, random_spin)
+            poses = _draw_face_goals(face, batch, half, height, offset, margin, rng, random_spin)
             poses[:, :3, 3] += [workpiece.center[0], workpiece.center[1], bottom]
             reachable = goal_candidates(cell, poses, angles).valid.any(axis=(1, 2))
-            kept.extend((poses[i], pos[i]) for i in np.flatnonzero(reachable))
+            kept.extend(poses[i] for i in np.flatnonzero(reachable))
         if len(kept) < wanted:
             raise ValueError(f"face {face!r}: only {len(kept)} of {wanted} goals reachable after {max_draws} draws")
-        for pose, _ in kept[:wanted]:
+        for pose in kept[:wanted]:
             goals.append(
                 Goal(
                     id=f"g{len(goals) + 1:0{width}d}",

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from planners.cell import ARM_LINKS, ArmModel, Cell
-from planners.transforms import invert_transform, rot_y, rot_z, transform
+from planners.transforms import invert_transform, rot_y, rot_z, transform, translation
 
 __all__ = [
     "arm_link_frames",
@@ -36,12 +36,6 @@ _TWO_PI = 2.0 * np.pi
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Angles wrapped to ``[-pi, pi)``."""
     return (angle + np.pi) % _TWO_PI - np.pi
-
-
-def _translation_z(length: float, batch: tuple[int, ...]) -> np.ndarray:
-    out = np.broadcast_to(np.eye(4), (*batch, 4, 4)).copy()
-    out[..., 2, 3] = length
-    return out
 
 
 def arm_link_frames(arm: ArmModel, q: ArrayLike) -> np.ndarray:
@@ -82,7 +76,7 @@ def arm_link_frames(arm: ArmModel, q: ArrayLike) -> np.ndarray:
     # link_6 (flange): c4 along the wrist's z, J6 about z.
     f6 = transform(rot_z(t[..., 5]), np.broadcast_to([0.0, 0.0, p.c4], (*batch, 3)))
     frames[..., 6, :, :] = frames[..., 5, :, :] @ f6
-    frames[..., 7, :, :] = frames[..., 6, :, :] @ _translation_z(arm.tool_length, batch)
+    frames[..., 7, :, :] = frames[..., 6, :, :] @ translation([0.0, 0.0, arm.tool_length])
     return frames
 
 
@@ -204,5 +198,5 @@ def object_goal_to_base_flange(cell: Cell, object_from_tcp: ArrayLike, theta0: A
     object_from_tcp = np.asarray(object_from_tcp, dtype=float)
     base_from_world = invert_transform(cell.arm.world_from_base)
     world_from_object = cell.table.world_from_object(theta0)
-    tcp_from_flange = _translation_z(-cell.arm.tool_length, ())
+    tcp_from_flange = translation([0.0, 0.0, -cell.arm.tool_length])
     return base_from_world @ world_from_object @ object_from_tcp @ tcp_from_flange
