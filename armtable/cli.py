@@ -47,16 +47,26 @@ def _cmd_generate(args: argparse.Namespace) -> int:
             path = save_instance(instance, out / f"{name}.json")
             print(f"{path}  N={instance.n_goals}", file=sys.stderr)
         return 0
-    if args.goals is None or args.goals < 1:
-        raise InputError("<command line>", "--goals", "'generate random' needs --goals N with N >= 1")
-    rng = np.random.default_rng(args.seed)
-    name = args.name or f"random_n{args.goals}_s{args.seed}"
-    instance = random_instance(args.goals, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
+    goals = args.goals or []
+    if len(goals) not in (1, 2) or min(goals) < 1 or goals[0] > goals[-1]:
+        reason = "'generate random' needs --goals N or --goals LOW HIGH with 1 <= LOW <= HIGH"
+        raise InputError("<command line>", "--goals", reason)
+    if args.count < 1:
+        raise InputError("<command line>", "--count", f"must be >= 1, got {args.count}")
+    if args.count > 1 and args.name:
+        raise InputError("<command line>", "--name", "give no --name with --count > 1 (names carry N and seed)")
     out = Path(args.out)
-    if out.is_dir() or not out.suffix:
-        out = out / f"{name}.json"
-    path = save_instance(instance, out)
-    print(f"{path}  N={instance.n_goals}", file=sys.stderr)
+    if args.count > 1 and out.suffix == ".json":
+        raise InputError(out, "--out", "with --count > 1 give a folder, not a .json file")
+    low, high = goals[0], goals[-1]
+    for k in range(args.count):
+        n = low if args.count == 1 else round(low + (high - low) * k / (args.count - 1))
+        seed = args.seed + k
+        name = args.name or f"random_n{n}_s{seed}"
+        rng = np.random.default_rng(seed)
+        instance = random_instance(n, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
+        path = save_instance(instance, out / f"{name}.json" if out.is_dir() or not out.suffix else out)
+        print(f"{path}  N={instance.n_goals}", file=sys.stderr)
     return 0
 
 
@@ -140,14 +150,36 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 3
+    if not args.no_bound:
+        from planners.bound import gap_stats, instance_bound
+
+        solution.stats.update(gap_stats(instance_bound(instance, upper=solution.working_time), solution.working_time))
     write_json(args.out, solution.to_dict())
     stats = solution.stats
+    gap = f", {100 * stats['gap_to_lower_bound']:.1f} % above the bound" if "gap_to_lower_bound" in stats else ""
     print(
         f"{instance.name} {args.method}: T = {solution.working_time:.4f} s, calc {solution.calc_time:.1f} s, "
         f"{stats['orders_tried']} orders ({stats['orders_infeasible']} infeasible)"
-        f"{', interrupted' if stats['interrupted'] else ''} -> {args.out}",
+        f"{', interrupted' if stats['interrupted'] else ''}{gap} -> {args.out}",
         file=sys.stderr,
     )
+    return 0
+
+
+def _cmd_bound(args: argparse.Namespace) -> int:
+    from planners.bound import instance_bound
+
+    instance = resolve_instance(args.instance)
+    start = time.perf_counter()
+    bound = instance_bound(instance)
+    took = time.perf_counter() - start
+    print(f"{instance.name} (N={instance.n_goals}): T >= {bound.value:.4f} s "
+          f"(Held-Karp bound on the cheapest-move matrix; {took:.1f} s)")  # fmt: skip
+    if args.out:
+        from planners.fileio import write_json
+
+        write_json(args.out, {"format": "armtable-bound/1", "instance": instance.name, "lower_bound_s": bound.value,
+                              "method": "held_karp_cheapest_move", "calc_time_s": took})  # fmt: skip
     return 0
 
 
@@ -189,8 +221,10 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
     g.add_argument("kind", choices=["paper", "random"])
     g.add_argument("--out", required=True, help="folder (paper) or file/folder (random)")
-    g.add_argument("--goals", type=int, help="number of goals (random)")
-    g.add_argument("--seed", type=int, default=0, help="seed of the random object (default 0)")
+    g.add_argument("--goals", type=int, nargs="+", metavar="N",
+                   help="number of goals (random); LOW HIGH with --count: N spread evenly over the range")
+    g.add_argument("--count", type=int, default=1, help="objects to write (random; seeds SEED..SEED+COUNT-1)")
+    g.add_argument("--seed", type=int, default=0, help="seed of the (first) random object (default 0)")
     g.add_argument("--name", help="instance name (random; default random_n<N>_s<seed>)")
     g.add_argument("--random-spin", action="store_true", help="random tool spin about each approach axis")
     g.add_argument("--free-spin", action="store_true", help="mark every goal free to turn about its approach axis")
@@ -220,8 +254,14 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--one-branch", action="store_true", help="one IK branch per table angle (the paper's setting)")
     so.add_argument("--max-orders", type=int, help="stop after this many goal orders")
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
+    so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")
     so.set_defaults(func=_cmd_solve)
+
+    b = sub.add_parser("bound", help="a lower bound on the working time T of any plan of the instance")
+    b.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    b.add_argument("--out", help="also write the bound as JSON")
+    b.set_defaults(func=_cmd_bound)
 
     v = sub.add_parser("verify", help="check a solution independently (python-fcl collisions, FK, limits, T)")
     v.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
@@ -237,7 +277,10 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--step", type=float, default=0.05, help="working time between frames in s (default 0.05)")
     a.set_defaults(func=_cmd_animate)
 
+    from agents.cli import register as register_agents
     from experiments.cli import register as register_experiments
+
+    register_agents(sub)
 
     register_experiments(sub)
     return parser

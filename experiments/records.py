@@ -6,7 +6,7 @@
 - ``invalid``: a solution the verifier rejects (``error`` holds its reasons; a failed row);
 - ``infeasible``: no goal order had a collision-free path;
 - ``error``: the run raised (``error`` holds the exception); retried by the next run;
-- ``unavailable``: the method cannot run here (agents, until issue 5); never stored.
+- ``unavailable``: the method cannot run here; never stored (kept for records of older versions).
 
 ``ok``, ``invalid`` and ``infeasible`` are final: a rerun of the suite keeps them. Only ``ok``
 rows have ``valid`` true.

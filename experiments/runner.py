@@ -7,9 +7,8 @@ results.csv, then writes report.md and the figures (:mod:`experiments.report`).
 
 Stopping: Ctrl-C (or SIGTERM) cancels the runs in flight, keeps every finished one and
 raises ``KeyboardInterrupt``; a hard kill loses only the runs in flight. Running the same
-command again completes the rest. Agent entries (issue 5) are not run: they appear in
-results.csv as failed rows, and after everything else has finished the runner raises an
-:class:`~planners.fileio.InputError` that names them.
+command again completes the rest. Agent entries run like methods, through
+:func:`agents.evaluate.solve_with` (the worker loads each checkpoint once).
 
 Example::
 
@@ -35,8 +34,7 @@ from experiments.progress import Progress
 from experiments.records import RunRecord
 from experiments.store import RunStore
 from experiments.suite import Suite, load_suite
-from experiments.worker import AGENTS_UNAVAILABLE, error_result
-from planners.fileio import InputError, write_json
+from planners.fileio import write_json
 
 __all__ = ["Runner", "RunnerOptions", "run_suite"]
 
@@ -97,8 +95,6 @@ class Runner:
         rows = []
         for spec in self.specs:
             record = records.get(spec.run_id)
-            if spec.is_agent:
-                record = error_result(spec, AGENTS_UNAVAILABLE, status="unavailable").record
             if record is not None:
                 rows.append(dataclasses.replace(record, method=spec.label))
         return rows
@@ -107,7 +103,7 @@ class Runner:
         return {s.run_id: r for s in self.specs if (r := self.store.load(s.run_id)) is not None}
 
     def _todo(self, records: dict[str, RunRecord]) -> list[RunSpec]:
-        return [s for s in self.specs if not s.is_agent and not (s.run_id in records and records[s.run_id].final)]
+        return [s for s in self.specs if not (s.run_id in records and records[s.run_id].final)]
 
     def todo(self) -> list[RunSpec]:
         """The runs a :meth:`run` now would do (in plan order): no complete final record yet."""
@@ -116,7 +112,7 @@ class Runner:
     def run(self) -> Path:
         """Run what is left of the suite; returns the path of results.csv."""
         store, specs = self.store, self.specs
-        planned = sum(not s.is_agent for s in specs)
+        planned = len(specs)
         store.lock()
         try:
             records = self._stored()
@@ -135,7 +131,7 @@ class Runner:
                 progress.close(f"stopped: {done} of {planned} runs done and kept in {store.root}; "
                                "rerun the same command to finish")  # fmt: skip
                 raise
-            failed = sum(1 for r in self._rows(records) if not r.valid and r.status != "unavailable")
+            failed = sum(1 for r in self._rows(records) if not r.valid)
             progress.close(f"{planned} runs done ({failed} failed) -> {store.results_csv}")
         finally:
             store.unlock()
@@ -143,10 +139,6 @@ class Runner:
             from experiments.report import build_report
 
             build_report(store.root)
-        agents = list(dict.fromkeys(s.label for s in specs if s.is_agent))
-        if agents:
-            reason = f"{AGENTS_UNAVAILABLE}: entries {', '.join(agents)} were not run; the other {planned} runs are in"
-            raise InputError(self.suite.source, "methods", f"{reason} {store.results_csv}")
         return store.results_csv
 
     def _execute(self, todo: list[RunSpec], records: dict[str, RunRecord], progress: Progress) -> None:

@@ -17,8 +17,11 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         time_limit: 30             # any field of planners.solver.SolverOptions but method, seed
         one_branch: true
         max_orders: 10
-      - agent: checkpoints/ppo.zip # an RL agent checkpoint (not available yet: issue 5)
-        label: ppo
+      - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
+        label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
+        placement: dm              #   clustered_lkh, matrix_lkh; optional: placement (a method of
+        decode: sample             #   Table II; default gm, "agent" for a TableAngle agent),
+        samples: 16                #   decode (greedy or sample), samples (default 16)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
 SolverOptions field whose value differs from the SolverOptions default.
@@ -46,7 +49,7 @@ BUILTIN_SUITES = Path(__file__).with_name("suites")
 _DEFAULT_TIME_LIMIT = 1200.0
 _TOP = ("name", "description", "time_limit", "seeds", "instances", "methods")
 _MINIMUM = {"max_orders": 1}
-_AGENT = ("agent", "label")
+_AGENT = ("agent", "label", "placement", "decode", "samples")
 _RANDOM = ("goals", "seeds", "random_spin")
 
 
@@ -104,9 +107,9 @@ class MethodSpec:
     agent: str | None = None
 
     def settings(self) -> dict[str, Any]:
-        """The run settings written to results.csv: ``{"method": ..., <options>}`` or ``{"agent": ...}``."""
+        """The run settings written to results.csv: ``{"method": ..., <options>}`` or ``{"agent": ..., <options>}``."""
         if self.agent is not None:
-            return {"agent": self.agent}
+            return {"agent": self.agent, **self.options}
         return {"method": self.method, **self.options}
 
 
@@ -224,15 +227,40 @@ def _file_instance(text: str, source: str, where: str, base: Path) -> InstanceRe
     return InstanceRef("file", instance.name, instance.n_goals, path=str(path.resolve()), sha256=digest)
 
 
+def _parse_agent(a: Fields) -> MethodSpec:
+    """An ``agent:`` entry; the checkpoint is loaded here, so a bad one fails before any run."""
+    from agents.policies import resolve_planner
+    from planners.solver import METHODS
+
+    spec = a.string("agent")
+    try:
+        planner = resolve_planner(spec)
+    except ValueError as exc:
+        raise a.error("agent", str(exc)) from None
+    options: dict[str, Any] = {}
+    if "placement" in a.data:
+        options["placement"] = a.string("placement")
+    placement = options.get("placement", "agent" if planner.places else "gm")
+    if planner.places and placement != "agent":
+        raise a.error("placement", f"{planner.name} places the goals itself: give placement: agent or none")
+    if not planner.places and placement not in METHODS:
+        raise a.error("placement", f"unknown method {placement!r}; known: {', '.join(METHODS)}")
+    if "decode" in a.data:
+        options["decode"] = a.string("decode")
+        if options["decode"] not in ("greedy", "sample"):
+            raise a.error("decode", f"must be greedy or sample, got {options['decode']!r}")
+    if "samples" in a.data:
+        options["samples"] = a.integer("samples", None, minimum=1)
+    return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options)
+
+
 def _parse_method(item: Any, source: str, where: str, time_limit: float) -> MethodSpec:
     from planners.solver import METHODS, SolverOptions
 
     if isinstance(item, str):
         item = {"method": item}
     if isinstance(item, dict) and "agent" in item:
-        a = Fields(item, source, where, _AGENT)
-        path = a.string("agent")
-        return MethodSpec(label=a.string("label", Path(path).stem), agent=path)
+        return _parse_agent(Fields(item, source, where, _AGENT))
     m = Fields(item, source, where, ("method", "label", *solver_fields()))
     method = m.string("method")
     if method not in METHODS:

@@ -21,7 +21,6 @@ from experiments.records import RunRecord
 from experiments.suite import InstanceRef
 
 __all__ = [
-    "AGENTS_UNAVAILABLE",
     "RunResult",
     "error_result",
     "execute_run",
@@ -29,8 +28,6 @@ __all__ = [
     "set_threads",
     "warm_up",
 ]
-
-AGENTS_UNAVAILABLE = "agents are not available yet (issue 5)"
 
 
 @dataclass
@@ -123,13 +120,40 @@ def record_solution(
     return RunResult(record, solution, instance.to_dict())
 
 
+@functools.lru_cache(maxsize=8)
+def _planner(spec: str):  # -> agents.policies.Planner; loaded once per worker
+    from agents.policies import resolve_planner
+
+    return resolve_planner(spec)
+
+
+def _execute_agent(spec: RunSpec) -> RunResult:
+    """An ``agent:`` run: :func:`agents.evaluate.solve_with` with the entry's placement and decoding."""
+    from agents.evaluate import solve_with
+
+    try:
+        warm_up()
+        instance = _instance(spec.instance)
+        planner = _planner(spec.settings["agent"])
+        placement = spec.settings.get("placement", "agent" if planner.places else "gm")
+        solution = solve_with(planner, instance, placement=placement, decode=spec.settings.get("decode", "greedy"),
+                              samples=spec.settings.get("samples", 16), seed=spec.seed)  # fmt: skip
+        times = {"setup_time_s": 0.0, "search_time_s": solution.calc_time}
+        stats = {"orders_tried": 1, "orders_infeasible": 0 if solution.feasible else 1, "time_limit_reached": False,
+                 **_as_json(solution.stats)}  # fmt: skip
+        data = _as_json(solution.to_dict()) if solution.feasible else None
+        return record_solution(spec, instance, data, stats, times)
+    except Exception as e:  # a failed run is a result, not a crash of the suite
+        return error_result(spec, f"{type(e).__name__}: {e}")
+
+
 def execute_run(spec: RunSpec, threads: int | None = None) -> RunResult:
     """Run ``spec``: build its instance, solve it, verify the solution; see the module docstring."""
     from planners.solver import Solver
 
-    if spec.is_agent:
-        return error_result(spec, AGENTS_UNAVAILABLE, status="unavailable")
     set_threads(threads)
+    if spec.is_agent:
+        return _execute_agent(spec)
     try:
         warm_up()
         instance = _instance(spec.instance)

@@ -18,9 +18,18 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from planners.instance import Instance
 from planners.search import SearchGraph
 
-__all__ = ["LowerBound", "goal_distance_matrix", "held_karp_bound", "lower_bound", "tour_length"]
+__all__ = [
+    "LowerBound",
+    "gap_stats",
+    "goal_distance_matrix",
+    "held_karp_bound",
+    "instance_bound",
+    "lower_bound",
+    "tour_length",
+]
 
 
 @njit(cache=True, parallel=True)
@@ -158,3 +167,18 @@ def lower_bound(graph: SearchGraph, upper: float | None = None) -> LowerBound:
     """The Held-Karp bound on :func:`goal_distance_matrix` of ``graph``'s candidate set."""
     m = goal_distance_matrix(graph)
     return LowerBound(held_karp_bound(m, upper=upper), m)
+
+
+def instance_bound(instance: Instance, upper: float | None = None) -> LowerBound:
+    """:func:`lower_bound` of ``instance`` over the fine candidate set (5 degrees x every IK branch).
+
+    The Table II methods all search subsets of this set, so it bounds every one of them.
+    """
+    from planners.solver import Solver, SolverOptions
+
+    return lower_bound(Solver(instance, SolverOptions(method="dm")).graph, upper)
+
+
+def gap_stats(bound: LowerBound, working_time: float) -> dict[str, float]:
+    """The stats entries every solution reports: the bound (s) and the relative gap ``T / bound - 1``."""
+    return {"lower_bound_s": bound.value, "gap_to_lower_bound": bound.gap(working_time)}

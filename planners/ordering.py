@@ -61,6 +61,7 @@ __all__ = [
     "cluster_by_face",
     "clustered_order",
     "connecting_goals",
+    "matrix_tour_order",
     "nearest_neighbour_order",
     "open_path",
     "order_clusters",
@@ -586,18 +587,26 @@ def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0) -> np.
     """A closed LKH tour home -> all goals -> home on Euclidean distances, without clustering.
 
     The first stage of RoboTSP (Suarez-Ruiz, Pham, Ota 2018): a task-space TSP over every goal.
-    Scaled to integers as :func:`open_path`. Returns the goal order, a permutation of
-    ``range(N)``.
+    Returns the goal order, a permutation of ``range(N)``.
     """
     pts = _as_points(positions)
     h = _as_point(home)
+    return matrix_tour_order(_distance_matrix(np.vstack([h[None], pts])), seed=seed)
+
+
+def matrix_tour_order(dist: np.ndarray, *, seed: int = 0) -> np.ndarray:
+    """A closed LKH tour over a symmetric ``(N + 1, N + 1)`` cost matrix whose node 0 is home.
+
+    Costs are scaled to integers as :func:`open_path`. Returns the goal order (node ``k`` is
+    goal ``k - 1``), a permutation of ``range(N)``.
+    """
+    dist = np.asarray(dist, dtype=float)
+    if dist.ndim != 2 or dist.shape[0] != dist.shape[1] or not np.all(np.isfinite(dist)):
+        raise ValueError(f"dist must be a finite square matrix, got shape {dist.shape}")
     seed = _as_seed(seed)
-    n = pts.shape[0]
-    if n <= 2:
-        return np.arange(n, dtype=np.int64)
-    dist = _distance_matrix(np.vstack([h[None], pts]))
-    dmax = float(dist.max())
-    if not dmax > 0.0:
+    n = dist.shape[0] - 1
+    dmax = float(dist.max()) if n > 0 else 0.0
+    if n <= 2 or not dmax > 0.0:
         return np.arange(n, dtype=np.int64)
     tour = _lkh_tour(np.rint(dist * (_WEIGHT_UNITS / dmax)).astype(np.int64), seed)
     k = tour.index(0)

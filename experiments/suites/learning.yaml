@@ -1,31 +1,33 @@
-# The learning comparison (issue 6): RL agents against the planner baselines on held-out random
+# The learning comparison (issue 5): RL agents against the planner baselines on 24 held-out random
 # objects, N = 25 .. 75.
 #
 #   armtable experiments run learning --out results/learning
 #
-# PLACEHOLDER: the agents do not exist yet (issue 5). Their entries below are part of the
-# schema (`agent: <checkpoint path>`, optional `label`); the runner runs every other entry,
-# writes them to results.csv and report.md, lists the agent runs there as failed
-# ("agents are not available yet (issue 5)") and then exits with that error (exit code 2).
-# Rerunning the same command once agents exist runs only the agent entries.
+# Held-out objects: random_instance(N, default_rng(seed)) with seeds 9001..9004. Training draws its
+# objects from pools seeded 7000/7001 (pointer) and 7100/7101 (PPO): default_rng([pool_seed, i]),
+# never these seeds; the paper objects use 101..106.
 #
-# Held-out objects: random_instance(N, default_rng(seed)) with seeds 9001..9003. Training draws
-# its instances from the environments' own generators (envs/generator.py: the env's np_random
-# or default_rng([pool_seed, i])), never from these seeds; the paper objects use 101..106.
-#
-# Baselines: the planner methods of Table II. A nearest-neighbour goal order is not a planner
-# method yet; add it here when it is.
+# Each agent entry names a shipped checkpoint (agents/checkpoints/README.md says how each was
+# trained) or a baseline order; `placement` is the planner method that places an order (one
+# order, no outer loop); `decode: sample` keeps the best of `samples` sampled orders.
 name: learning
-description: "RL agents vs planner baselines on held-out random objects (agents: issue 5)"
+description: "RL agents vs planner baselines on 24 held-out random objects, N = 25..75"
 time_limit: 60
 seeds: [0]
 instances:
-  - random: {goals: [25, 50, 75], seeds: [9001, 9002, 9003]}
+  - random: {goals: [25, 35, 45, 55, 65, 75], seeds: [9001, 9002, 9003, 9004]}
 methods:
+  # baselines: an order, placed by a planner method
+  - {agent: nearest_neighbour, label: nn_gm, placement: gm}
+  - {agent: clustered_lkh, label: lkh_gm, placement: gm}
+  - {agent: clustered_lkh, label: lkh_rs_dm1, placement: rs_dm1}
+  - {agent: matrix_lkh, label: matrix_lkh_rs_dm1, placement: rs_dm1}
+  # the paper's whole pipeline: outer loop over cluster orders until the time limit
   - gm
   - rs_dm1
-  - dm
-  - agent: agents/checkpoints/goal_ordering_ppo.zip
-    label: ppo_order
-  - agent: agents/checkpoints/pointer_attention.pt
-    label: pointer
+  # agents
+  - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_gm, placement: gm}
+  - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_gm, placement: gm, decode: sample, samples: 16}
+  - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_rs_dm1, placement: rs_dm1, decode: sample, samples: 16}
+  - {agent: agents/checkpoints/ppo_goal_ordering.zip, label: ppo_order_gm, placement: gm}
+  - {agent: agents/checkpoints/ppo_table_angle.zip, label: ppo_angle}

@@ -87,23 +87,30 @@ def test_ctrl_c_keeps_finished_runs_and_a_rerun_completes_the_rest(tiny_suite, l
     assert [s.run_id for s in runner.todo()] == ids[:2]
 
 
-def test_agent_entries_fail_clearly_after_the_baselines_ran(tmp_path):
+def test_agent_entries_run_beside_the_methods_and_verify(tmp_path):
     suite = tmp_path / "agents.yaml"
     suite.write_text("""\
 instances: [{random: {goals: 6, seeds: 4}}]
 methods:
-  - {method: gm, max_orders: 2}
-  - {agent: checkpoints/ppo.zip, label: ppo}
+  - {method: gm, max_orders: 1}
+  - {agent: nearest_neighbour, label: nn_dm, placement: dm}
+  - {agent: clustered_lkh, label: lkh_gm}
 """)  # fmt: skip
-    with pytest.raises(InputError, match=r"agents are not available yet \(issue 5\): entries ppo") as info:
+    Runner(str(suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
+    rows = {r.method: r for r in read_results(tmp_path / "out" / "results.csv")}
+    assert rows.keys() == {"gm", "nn_dm", "lkh_gm"} and all(r.valid for r in rows.values())
+    # The single-order gm run and the clustered LKH order placed by gm are the same plan.
+    assert rows["lkh_gm"].working_time_s == pytest.approx(rows["gm"].working_time_s)
+    assert "nn_dm" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_a_missing_agent_checkpoint_fails_before_any_run(tmp_path):
+    suite = tmp_path / "agents.yaml"
+    suite.write_text("instances: [obj1]\nmethods:\n  - gm\n  - {agent: checkpoints/ppo.zip, label: ppo}\n")
+    with pytest.raises(InputError, match=r"methods\[1\]\.agent: checkpoints/ppo.zip: no such checkpoint") as info:
         Runner(str(suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
     assert info.value.source == str(suite)
-    rows = {r.method: r for r in read_results(tmp_path / "out" / "results.csv")}
-    assert rows["gm"].valid
-    assert not rows["ppo"].valid and rows["ppo"].status == "unavailable"
-    assert rows["ppo"].error == "agents are not available yet (issue 5)"
-    assert "agents are not available yet" in (tmp_path / "out" / "report.md").read_text()
-    assert len(list((tmp_path / "out" / "runs").glob("*.json"))) == 1  # the agent run is not stored as done
+    assert not (tmp_path / "out" / "results.csv").exists()
 
 
 def test_cli_handlers_raise_input_errors_and_the_cli_prints_one_line(tmp_path, tiny_suite):

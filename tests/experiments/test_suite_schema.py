@@ -41,7 +41,7 @@ instances:
 methods:
   - dm
   - {method: rs_dm1, label: rs_dm1_quick, time_limit: 5, max_orders: 3, one_branch: true}
-  - {agent: ckpt/ppo.zip}
+  - {agent: nearest_neighbour, placement: dm, label: nn}
 """)  # fmt: skip
     assert [i.name for i in suite.instances] == [
         "obj2",
@@ -52,7 +52,7 @@ methods:
     dm, quick, agent = suite.methods
     assert dm.settings() == {"method": "dm", "time_limit": 30.0}
     assert quick.settings() == {"method": "rs_dm1", "time_limit": 5.0, "one_branch": True, "max_orders": 3}
-    assert agent.label == "ppo" and agent.settings() == {"agent": "ckpt/ppo.zip"}
+    assert agent.label == "nn" and agent.settings() == {"agent": "nearest_neighbour", "placement": "dm"}
     assert len(plan_runs(suite)) == 6 * 3 * 2
     over = suite.with_overrides(time_limit=7, seeds=3)
     assert over.seeds == (0, 1, 2) and {m.options.get("time_limit") for m in over.methods[:2]} == {7.0}
@@ -73,6 +73,12 @@ methods:
         ("instances: [obj1]\nmethods: [{method: gm, max_orders: 2.5}]\n", "methods[0].max_orders", "an integer"),
         ("instances: [obj1]\nmethods: [{method: gm, time_limit: 0}]\n", "methods[0].time_limit", "must be > 0"),
         ("instances: [obj1]\nmethods: [gm, gm]\n", "methods[1]", "duplicate label"),
+        ("instances: [obj1]\nmethods: [{agent: nearest_neighbour, placement: fast}]\n", "methods[0].placement",
+         "unknown method 'fast'"),
+        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, decode: beam}]\n", "methods[0].decode", "greedy or"),
+        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, samples: 0}]\n", "methods[0].samples", ">= 1"),
+        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, temperature: 2}]\n", "methods[0].temperature",
+         "unknown field"),
         ("instances: [obj1]\nmethods: [gm, {method: gm, label: g2}]\n", "methods[1]", "same method and settings"),
         ("instances: [obj9]\nmethods: [gm]\n", "instances[0]", "neither a paper object"),
         ("instances: [{random: {goals: [ten], seeds: [1]}}]\nmethods: [gm]\n", "instances[0].random.goals", "integers"),

@@ -44,3 +44,21 @@ def test_bound_below_every_order_with_dm_and_matrix_is_a_min():
     a, b = graph.vertices(1), graph.vertices(3)
     assert m[2, 4] == pytest.approx(move_cost(a[:, None], b[None], graph.max_speed).min())
     np.testing.assert_allclose(m, m.T)
+
+
+def test_bound_command_and_solution_stats_agree_and_bound_the_plan(tmp_path, capsys):
+    import json
+
+    from armtable.cli import main
+
+    assert main(["generate", "random", "--goals", "7", "--seed", "3", "--out", str(tmp_path / "i.json")]) == 0
+    assert main(["bound", str(tmp_path / "i.json"), "--out", str(tmp_path / "b.json")]) == 0
+    assert main(["solve", str(tmp_path / "i.json"), "--method", "dm", "--max-orders", "1", "--quiet",
+                 "--out", str(tmp_path / "s.json")]) == 0  # fmt: skip
+    bound = json.loads((tmp_path / "b.json").read_text())["lower_bound_s"]
+    solution = json.loads((tmp_path / "s.json").read_text())
+    stats, t = solution["stats"], solution["working_time_s"]
+    assert stats["lower_bound_s"] == pytest.approx(bound, rel=1e-9)
+    assert 0 < bound <= t + 1e-9
+    assert stats["gap_to_lower_bound"] == pytest.approx(t / bound - 1)
+    assert "above the bound" in capsys.readouterr().err

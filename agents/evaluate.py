@@ -1,0 +1,193 @@
+"""One evaluation for agents and baselines, used by ``armtable evaluate`` and the experiments runner.
+
+:func:`solve_with` turns a :class:`agents.policies.Planner`'s plan of one instance into a
+:class:`planners.solver.Solution`: the order is placed by a planner method (``gm``: the greedy
+search; ``dm``: the exact one; ``rs_dm1``...: Table II, :meth:`planners.solver.Solver.solve_order`,
+via points included) unless the agent placed the goals itself (``placement="agent"``).
+:func:`evaluate` runs every (planner, decode, placement) on every instance, verifies each
+solution (:func:`planners.verify.verify_solution`, python-fcl collisions), writes it as JSON
+under ``solutions/`` beside the CSV and appends a row to the CSV, rewritten atomically after
+every row, so a Ctrl-C keeps what is done.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from agents.policies import Planner
+from planners.bound import gap_stats, instance_bound
+from planners.fileio import write_atomic, write_json
+from planners.instance import Instance
+from planners.solver import METHODS, Solution, Solver, SolverOptions
+from planners.verify import verify_solution
+
+__all__ = ["AGENT_PLACEMENT", "EvalRow", "evaluate", "place", "solve_with", "write_csv"]
+
+#: The placement of an agent that chose its own configurations.
+AGENT_PLACEMENT = "agent"
+
+
+def place(instance: Instance, order: Sequence[int], method: str) -> tuple[Solution, float]:
+    """Configurations for ``order`` by planner method ``method`` (one order, no outer loop).
+
+    Returns the solution (``path`` None if no collision-free placement was found) and the
+    seconds it took, candidate generation included.
+    """
+    if method not in METHODS:
+        raise ValueError(f"placement must be one of {[*METHODS, AGENT_PLACEMENT]}, got {method!r}")
+    start = time.perf_counter()
+    solver = Solver(instance, SolverOptions(method=method))
+    result = solver.solve_order(list(order))
+    took = time.perf_counter() - start
+    settings = {**solver.method.to_dict(), **asdict(solver.options)}
+    stats = {"collision_checks": solver.graph.checks}
+    solution = Solution(instance, method, list(order), result.path, result.working_time if result.path is not None
+                        else float("inf"), took, settings, stats, result.stages)  # fmt: skip
+    return solution, took
+
+
+def solve_with(
+    planner: Planner, instance: Instance, *, placement: str = "gm", decode: str = "greedy", samples: int = 16,
+    seed: int = 0,
+) -> Solution:  # fmt: skip
+    """``planner``'s plan of ``instance``, placed by ``placement`` (see the module docstring).
+
+    ``calc_time`` is the whole: planning plus placement. ``placement`` must be ``"agent"``
+    exactly for planners that place the goals themselves.
+    """
+    if planner.places != (placement == AGENT_PLACEMENT):
+        need = AGENT_PLACEMENT if planner.places else f"one of {list(METHODS)}"
+        raise ValueError(f"{planner.name}: placement must be {need}, got {placement!r}")
+    start = time.perf_counter()
+    plan = planner.plan(instance, decode=decode, samples=samples, seed=seed)
+    plan_time = time.perf_counter() - start
+    method = f"{planner.name}/{decode}/{placement}"
+    settings = {**planner.describe(), "decode": decode, "samples": samples if decode == "sample" else 1,
+                "placement": placement, "seed": seed}  # fmt: skip
+    if plan.path is not None:
+        from planners.verify import path_working_time
+
+        t = path_working_time(instance, plan.path)
+        stats = {**plan.stats, "plan_time_s": plan_time, "placement_time_s": 0.0}
+        return Solution(instance, method, plan.order, plan.path, t, plan_time, settings, stats)
+    solution, took = place(instance, plan.order, placement)
+    solution.method, solution.settings = method, {**settings, "placement_settings": solution.settings}
+    solution.stats = {**plan.stats, **solution.stats, "plan_time_s": plan_time, "placement_time_s": took}
+    solution.calc_time = plan_time + took
+    return solution
+
+
+@dataclass
+class EvalRow:
+    """One line of the evaluation CSV (times in s)."""
+
+    planner: str
+    decode: str
+    placement: str
+    instance: str
+    n_goals: int
+    feasible: bool
+    verified: bool
+    working_time_s: float
+    calc_time_s: float
+    plan_time_s: float
+    placement_time_s: float
+    solution: str
+    lower_bound_s: float = float("nan")
+    gap_to_lower_bound: float = float("nan")
+    error: str = ""
+
+
+def write_csv(path: str | Path, rows: Sequence[EvalRow]) -> None:
+    """All ``rows`` as CSV (header first), atomically."""
+    buf = io.StringIO()
+    fields = list(EvalRow.__dataclass_fields__)
+    writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow(asdict(row))
+    write_atomic(path, buf.getvalue())
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def evaluate(
+    planners: Sequence[Planner],
+    instances: Sequence[Instance],
+    out_csv: str | Path,
+    *,
+    placements: Sequence[str] = ("gm",),
+    decodes: Sequence[str] = ("greedy",),
+    samples: int = 16,
+    seed: int = 0,
+    check_collisions: bool = True,
+    bound: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> list[EvalRow]:
+    """Every planner x decode x placement on every instance (see the module docstring).
+
+    With ``bound``, each instance's lower bound (:func:`planners.bound.instance_bound`) is
+    computed once and every row and solution file reports its gap to it.
+
+    Planners that place the goals themselves run once per decode with placement ``"agent"``.
+    Baselines (planners without decoding choices) run with ``"greedy"`` only.
+    """
+    say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    out_csv = Path(out_csv)
+    folder = out_csv.parent / "solutions"
+    rows: list[EvalRow] = []
+    jobs = []
+    for planner in planners:
+        for decode in [d for d in decodes if d in planner.decodes] or ["greedy"]:
+            for placement in (AGENT_PLACEMENT,) if planner.places else placements:
+                jobs.append((planner, decode, placement))
+    total, done = len(jobs) * len(instances), 0
+    try:
+        for instance in instances:
+            lower = instance_bound(instance) if bound else None
+            for planner, decode, placement in jobs:
+                done += 1
+                label = f"{planner.name}/{decode}/{placement}"
+                try:
+                    solution = solve_with(planner, instance, placement=placement, decode=decode, samples=samples,
+                                          seed=seed)  # fmt: skip
+                    error = ""
+                except RuntimeError as exc:  # an agent that reached no complete cycle
+                    solution, error = None, str(exc)
+                row = EvalRow(planner.name, decode, placement, instance.name, instance.n_goals, False, False,
+                              float("inf"), float("nan"), float("nan"), float("nan"), "", error)  # fmt: skip
+                if solution is not None:
+                    row.calc_time_s = solution.calc_time
+                    row.plan_time_s = solution.stats["plan_time_s"]
+                    row.placement_time_s = solution.stats["placement_time_s"]
+                    if solution.feasible:
+                        if lower is not None:
+                            solution.stats.update(gap_stats(lower, solution.working_time))
+                            row.lower_bound_s = lower.value
+                            row.gap_to_lower_bound = solution.stats["gap_to_lower_bound"]
+                        data = solution.to_dict()
+                        verdict = verify_solution(instance, data, check_collisions=check_collisions)
+                        name = f"{_safe(instance.name)}__{_safe(planner.name)}_{decode}_{placement}.json"
+                        write_json(folder / name, data)
+                        row.feasible, row.verified = True, verdict.valid
+                        row.working_time_s, row.solution = solution.working_time, f"solutions/{name}"
+                        row.error = "; ".join(verdict.errors[:3])
+                    else:
+                        row.error = "no collision-free placement of this order"
+                rows.append(row)
+                write_csv(out_csv, rows)
+                say(f"[{done}/{total}] {instance.name} (N={instance.n_goals}) {label}: "
+                    f"T = {row.working_time_s:.4f} s, calc {row.calc_time_s:.2f} s"
+                    f"{'' if row.verified else ' NOT VERIFIED: ' + (row.error or 'infeasible')}")  # fmt: skip
+    except KeyboardInterrupt:
+        say(f"interrupted: {len(rows)} of {total} results are in {out_csv}")
+        raise
+    return rows

@@ -1,0 +1,346 @@
+"""REINFORCE for :class:`agents.attention.AttentionModel` (Kool et al.), with two baselines.
+
+Training instances are a pool of random objects (:class:`envs.generator.RandomInstanceGenerator`
+with ``pool_seed``), validation instances a second pool (``pool_seed + 1``); neither uses the
+seeds of the held-out evaluation objects. Each batch samples ``samples`` orders per instance
+from the policy; the cost of an order is its tour length on the move-time matrix
+(:mod:`agents.features`), and its advantage that cost minus a baseline:
+
+- ``"rollout"`` (Kool et al. 2019): the cost of a frozen baseline policy's greedy order. After
+  every epoch the baseline becomes the policy if the policy's greedy tours on the validation
+  pool are shorter by a one-sided paired t-test at ``alpha``.
+- ``"samples"`` (the default; Kool et al.'s "Buy 4 REINFORCE samples, get a baseline for free",
+  2019): the mean cost of the instance's other samples. Our policy starts at a
+  nearest-neighbour prior (see :mod:`agents.attention`) whose greedy order beats its samples;
+  against a greedy-rollout baseline nearly every advantage is then positive and the first
+  updates only flatten the policy (measured: greedy validation tours 1.14 s -> 1.25 s after 60
+  updates), while the leave-one-out mean is centred from the first update.
+
+A run directory holds ``config.json``, ``checkpoints/step_<k>.pt`` (full state, resumable),
+``best.pt`` (the policy with the shortest validation tours: what evaluation loads), ``final.pt``
+and TensorBoard logs under ``tb/``. ``timesteps`` counts decoded goals: the sum of N over the
+training instances seen. Ctrl-C stops after saving ``interrupted.pt``; ``best.pt`` is kept.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents.attention import AttentionConfig, AttentionModel
+from agents.features import InstanceTensors, collate, instance_tensors
+from envs.generator import RandomInstanceGenerator
+from planners.fileio import write_atomic, write_json
+from planners.ordering import matrix_tour_order
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "ReinforceConfig",
+    "expert_order",
+    "load_attention",
+    "save_checkpoint",
+    "train_reinforce",
+]
+
+CHECKPOINT_FORMAT = "armtable-attention/1"
+
+
+@dataclass(frozen=True)
+class ReinforceConfig:
+    """Settings of :func:`train_reinforce`.
+
+    n_goals : inclusive range of N of the training and validation objects.
+    pool_size / val_size : instances in the training / validation pool.
+    timesteps : training budget in decoded goals.
+    batch_size : instances per batch; each is decoded ``samples`` times.
+    epoch_batches : batches between validation, baseline tests and checkpoints.
+    baseline : ``"samples"`` or ``"rollout"`` (see the module docstring).
+    imitation_batches : batches of phase 1 (0: REINFORCE from the start), of
+        ``batch_size * samples`` instances each.
+    """
+
+    timesteps: int = 200_000
+    seed: int = 0
+    n_goals: tuple[int, int] = (10, 50)
+    pool_size: int = 1024
+    val_size: int = 48
+    pool_seed: int = 7000
+    batch_size: int = 8
+    samples: int = 8
+    baseline: str = "samples"
+    lr: float = 1e-4
+    imitation_batches: int = 1200
+    imitation_lr: float = 5e-4
+    max_grad_norm: float = 1.0
+    epoch_batches: int = 25
+    alpha: float = 0.05
+    model: AttentionConfig = field(default_factory=AttentionConfig)
+
+    def __post_init__(self) -> None:
+        if self.baseline not in ("samples", "rollout"):
+            raise ValueError(f"baseline must be 'samples' or 'rollout', got {self.baseline!r}")
+        if self.samples < (2 if self.baseline == "samples" else 1):
+            raise ValueError(f"samples must be >= 2 with the samples baseline, got {self.samples}")
+        if not 1 <= self.n_goals[0] <= self.n_goals[1]:
+            raise ValueError(f"n_goals must be a range (low, high) with 1 <= low <= high, got {self.n_goals}")
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["n_goals"] = list(self.n_goals)
+        return out
+
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> ReinforceConfig:
+        data = dict(data)
+        data["n_goals"] = tuple(data["n_goals"])
+        data["model"] = AttentionConfig(**data["model"])
+        return ReinforceConfig(**data)
+
+
+def _pool(generator: RandomInstanceGenerator, label: str, say: bool) -> list[InstanceTensors]:
+    out = []
+    for i in range(generator.pool_size or 0):
+        out.append(instance_tensors(generator.pool_instance(i)))
+        if say and (i + 1) % 16 == 0:
+            print(f"{label}: {i + 1}/{generator.pool_size} instances", file=sys.stderr, flush=True)
+    return out
+
+
+@torch.no_grad()
+def _greedy_costs(model: AttentionModel, items: list[InstanceTensors], batch_size: int) -> np.ndarray:
+    model.eval()
+    chunks = [items[i : i + batch_size] for i in range(0, len(items), batch_size)]
+    costs = [model.decode(collate(chunk), greedy=True).cost for chunk in chunks]
+    model.train()
+    return torch.cat(costs).numpy().astype(float)
+
+
+def _better(candidate: np.ndarray, baseline: np.ndarray, alpha: float) -> bool:
+    """One-sided paired t-test: is ``candidate`` shorter on average (normal approximation)?"""
+    diff = candidate - baseline
+    if diff.mean() >= 0:
+        return False
+    sd = diff.std(ddof=1)
+    if sd == 0:
+        return True
+    t = diff.mean() / (sd / math.sqrt(len(diff)))
+    p = 0.5 * math.erfc(-t / math.sqrt(2.0))  # P(T <= t) under H0
+    return p < alpha
+
+
+def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """``torch.save`` ``state`` to ``path`` atomically."""
+    import io
+
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    write_atomic(path, buf.getvalue())
+
+
+def _read_state(path: str | Path) -> dict[str, Any]:
+    """A checkpoint's dict; ``ValueError`` naming the file if it is not one of this module's."""
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=False)
+    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as exc:
+        raise ValueError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(f"{path}: format: expected {CHECKPOINT_FORMAT!r}")
+    return state
+
+
+def load_attention(path: str | Path) -> tuple[AttentionModel, dict[str, Any]]:
+    """The policy stored in ``path`` (a ``.pt`` of this module) and the checkpoint's metadata."""
+    path = Path(path)
+    state = _read_state(path)
+    model = AttentionModel(AttentionConfig(**state["config"]["model"]))
+    model.load_state_dict(state["model"])
+    model.eval()
+    meta = {k: v for k, v in state.items() if k not in ("model", "baseline", "optimizer", "rng")}
+    return model, meta
+
+
+def expert_order(item: InstanceTensors, seed: int = 0) -> np.ndarray:
+    """LKH's closed tour on the instance's move-time matrix, as the goal order; the imitation target.
+
+    Of the tour's two directions (equally long: the matrix is symmetric) the one whose first
+    move is the shorter is taken, so the target is one order, not two.
+    """
+    order = matrix_tour_order(item.distance.astype(float), seed=seed)
+    d = item.distance
+    return order[::-1].copy() if len(order) > 1 and d[0, order[-1] + 1] < d[0, order[0] + 1] else order
+
+
+def _padded_orders(orders: list[np.ndarray]) -> torch.Tensor:
+    out = torch.full((len(orders), max(len(o) for o in orders)), -1, dtype=torch.int64)
+    for k, o in enumerate(orders):
+        out[k, : len(o)] = torch.as_tensor(o)
+    return out
+
+
+def train_reinforce(
+    config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
+) -> dict[str, Any]:
+    """Train (or resume) a run in ``out`` (see the module docstring); returns the run summary."""
+    out = Path(out)
+    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    write_json(out / "config.json", {"algo": "reinforce", **config.to_dict()})
+    torch.manual_seed(config.seed)
+    rng = np.random.default_rng(config.seed)
+    model = AttentionModel(config.model)
+    baseline = copy.deepcopy(model)
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.imitation_lr)
+    steps, imitated, epoch, best_val, wall = 0, 0, 0, math.inf, 0.0
+    if resume is not None:
+        state = _read_state(resume)
+        if "optimizer" not in state:
+            raise ValueError(f"{resume}: a policy-only checkpoint; resume from one under checkpoints/")
+        model.load_state_dict(state["model"])
+        baseline.load_state_dict(state["baseline"])
+        optimizer.load_state_dict(state["optimizer"])
+        steps, imitated, epoch = state["steps"], state["imitation_batches"], state["epoch"]
+        best_val, wall = state["best_val"], state["wall_s"]
+        rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch"])
+    baseline.eval()
+    low, high = config.n_goals
+    train = _pool(RandomInstanceGenerator((low, high), pool_size=config.pool_size, pool_seed=config.pool_seed),
+                  "training pool", progress)  # fmt: skip
+    val = _pool(RandomInstanceGenerator((low, high), pool_size=config.val_size, pool_seed=config.pool_seed + 1),
+                "validation pool", progress)  # fmt: skip
+    experts = [expert_order(it, config.seed) for it in train] if config.imitation_batches else []
+    val_expert = float(np.mean([_tour_cost(it, expert_order(it, config.seed)) for it in val]))
+    base_val = _greedy_costs(baseline, val, 32)
+    if resume is None:
+        best_val = float(base_val.mean())
+    writer = _writer(out)
+    writer.add_scalar("val/lkh_matrix_cost", val_expert, 0)
+    bar = _bar(config.imitation_batches, imitated, progress and imitated < config.imitation_batches, "batch",
+               "imitation")  # fmt: skip
+
+    def state(kind: str) -> dict[str, Any]:
+        s: dict[str, Any] = {"format": CHECKPOINT_FORMAT, "kind": kind, "config": config.to_dict(), "steps": steps,
+                             "imitation_batches": imitated, "epoch": epoch, "best_val": best_val, "wall_s": wall,
+                             "val_lkh_matrix_cost": val_expert, "model": model.state_dict()}  # fmt: skip
+        if kind != "policy":
+            s.update(baseline=baseline.state_dict(), optimizer=optimizer.state_dict(),
+                     rng={"numpy": rng.bit_generator.state, "torch": torch.get_rng_state()})  # fmt: skip
+        return s
+
+    def update(loss: torch.Tensor) -> None:
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
+        optimizer.step()
+
+    def end_epoch() -> None:
+        nonlocal epoch, base_val, best_val, wall
+        epoch += 1
+        cand_val = _greedy_costs(model, val, 32)
+        if config.baseline == "rollout" and _better(cand_val, base_val, config.alpha):
+            baseline.load_state_dict(model.state_dict())
+            base_val = cand_val
+        wall = time.perf_counter() - started
+        x = imitated + steps
+        writer.add_scalar("val/greedy_cost", float(cand_val.mean()), x)
+        writer.add_scalar("val/baseline_cost", float(base_val.mean()), x)
+        writer.add_scalar("train/distance_weight", float(model.distance_weight.detach()), x)
+        if cand_val.mean() < best_val:
+            best_val = float(cand_val.mean())
+            save_checkpoint(out / "best.pt", state("policy"))
+        save_checkpoint(out / "checkpoints" / f"imitation_{imitated}_steps_{steps}.pt", state("full"))
+        bar.set_postfix(val=f"{cand_val.mean():.4f}", best=f"{best_val:.4f}", lkh=f"{val_expert:.4f}")
+
+    started = time.perf_counter() - wall
+    interrupted = False
+    try:
+        while imitated < config.imitation_batches:  # phase 1: imitate LKH on the matrix (teacher forcing)
+            for _ in range(config.epoch_batches):
+                idx = rng.integers(len(train), size=config.batch_size * config.samples)
+                batch = collate([train[i] for i in idx])
+                forced = model.decode(batch, forced=_padded_orders([experts[i] for i in idx]))
+                loss = -(forced.log_prob / batch.n_goals).mean()
+                update(loss)
+                imitated += 1
+                bar.update(1)
+                writer.add_scalar("imitation/nll_per_goal", float(loss.detach()), imitated)
+                if imitated >= config.imitation_batches:
+                    break
+            end_epoch()
+        bar.close()
+        bar = _bar(config.timesteps, steps, progress, "goal", "reinforce")
+        if steps == 0:
+            for group in optimizer.param_groups:
+                group["lr"] = config.lr
+        while steps < config.timesteps:  # phase 2: REINFORCE on the matrix tour length
+            for _ in range(config.epoch_batches):
+                k = config.samples
+                items = [train[i] for i in rng.integers(len(train), size=config.batch_size) for _ in range(k)]
+                batch = collate(items)
+                sampled = model.decode(batch, greedy=False)
+                if config.baseline == "samples":
+                    cost = sampled.cost.detach().view(-1, k)
+                    base = ((cost.sum(1, keepdim=True) - cost) / (k - 1)).view(-1)
+                else:
+                    with torch.no_grad():
+                        base = baseline.decode(batch, greedy=True).cost
+                advantage = sampled.cost - base
+                update((advantage * sampled.log_prob).mean())
+                n = int(batch.n_goals.sum())
+                steps += n
+                bar.update(n)
+                writer.add_scalar("train/cost", float(sampled.cost.mean()), steps)
+                if steps >= config.timesteps:
+                    break
+            end_epoch()
+    except KeyboardInterrupt:
+        interrupted = True
+        print("interrupted: saving interrupted.pt; best.pt keeps the best policy", file=sys.stderr)
+    wall = time.perf_counter() - started
+    bar.close()
+    writer.close()
+    save_checkpoint(out / ("interrupted.pt" if interrupted else "final.pt"), state("full"))
+    if not (out / "best.pt").exists():
+        save_checkpoint(out / "best.pt", state("policy"))
+    summary = {"algo": "reinforce", "imitation_batches": imitated, "timesteps": steps, "epochs": epoch,
+               "wall_s": wall, "best_val_cost_s": best_val, "val_lkh_matrix_cost_s": val_expert,
+               "interrupted": interrupted, "policy": str(out / "best.pt")}  # fmt: skip
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def _tour_cost(item: InstanceTensors, order: np.ndarray) -> float:
+    tour = np.concatenate([[0], np.asarray(order) + 1, [0]])
+    return float(item.distance[tour[:-1], tour[1:]].sum())
+
+
+class _NullWriter:
+    def add_scalar(self, *args: object) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _writer(out: Path) -> Any:
+    """A TensorBoard ``SummaryWriter`` in ``out/tb`` (a no-op one if tensorboard is not installed)."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        print("tensorboard is not installed: no TensorBoard logs", file=sys.stderr)
+        return _NullWriter()
+    return SummaryWriter(str(out / "tb"))
+
+
+def _bar(total: int, initial: int, enabled: bool, unit: str, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, disable=not enabled, unit=unit, desc=desc, file=sys.stderr)

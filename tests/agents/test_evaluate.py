@@ -1,0 +1,98 @@
+"""One evaluation for agents and baselines: verified solution files, a CSV, the commands."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from agents.evaluate import evaluate, solve_with
+from agents.policies import ClusteredOrder, MatrixLKHOrder, NearestNeighbourOrder, load_agent
+from armtable.cli import main
+from planners.instance import save_instance
+from planners.verify import path_working_time, verify_solution
+
+
+@pytest.fixture(scope="module")
+def results(pointer_run, small_instances, tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "results.csv"
+    planners = [NearestNeighbourOrder(), ClusteredOrder(), MatrixLKHOrder(), load_agent(pointer_run)]
+    rows = evaluate(planners, small_instances, out, placements=("gm", "dm"), decodes=("greedy", "sample"),
+                    samples=4, seed=3, progress=lambda msg: None)  # fmt: skip
+    return out, rows
+
+
+def test_every_result_is_a_verified_solution_file_beside_the_csv(results, small_instances):
+    out, rows = results
+    # 3 baselines x 2 placements + the pointer x 2 decodes x 2 placements, on each instance
+    assert len(rows) == (3 * 2 + 2 * 2) * len(small_instances)
+    by_name = {i.name: i for i in small_instances}
+    listed = list(csv.DictReader(out.open()))
+    assert [r["planner"] for r in listed] == [r.planner for r in rows]
+    for row in rows:
+        assert row.verified and row.feasible, row
+        data = json.loads((out.parent / row.solution).read_text())
+        instance = by_name[row.instance]
+        assert verify_solution(instance, data, check_collisions=False).valid
+        assert data["working_time_s"] == pytest.approx(row.working_time_s)
+        assert path_working_time(instance, data["path"]) == pytest.approx(row.working_time_s)
+        assert row.calc_time_s == pytest.approx(row.plan_time_s + row.placement_time_s)
+
+
+def test_dm_placement_is_never_worse_than_gm_on_the_same_order(results):
+    _, rows = results
+    t = {(r.planner, r.decode, r.instance, r.placement): r.working_time_s for r in rows}
+    pairs = [(k[:3], v) for k, v in t.items() if k[3] == "gm"]
+    for key, gm in pairs:
+        assert t[(*key, "dm")] <= gm + 1e-9, key
+
+
+def test_sampled_decoding_is_reproducible_with_a_seed(pointer_run, small_instances):
+    agent = load_agent(pointer_run)
+    a = solve_with(agent, small_instances[1], decode="sample", samples=6, seed=11)
+    b = solve_with(agent, small_instances[1], decode="sample", samples=6, seed=11)
+    assert a.order == b.order and a.working_time == b.working_time
+    # More samples of the same stream can only find a tour at most as long on the matrix.
+    more = agent.plan(small_instances[1], decode="sample", samples=12, seed=11)
+    assert more.stats["matrix_tour_s"] <= a.stats["matrix_tour_s"] + 1e-6
+
+
+def test_order_agents_refuse_the_agent_placement(pointer_run, small_instances):
+    with pytest.raises(ValueError, match="placement must be one of"):
+        solve_with(load_agent(pointer_run), small_instances[0], placement="agent")
+
+
+def test_evaluate_command_writes_the_csv_and_solutions(pointer_run, small_instances, tmp_path, capsys):
+    folder = tmp_path / "instances"
+    for inst in small_instances:
+        save_instance(inst, folder / f"{inst.name}.json")
+    out = tmp_path / "res" / "results.csv"
+    code = main(["evaluate", str(pointer_run), "nearest_neighbour", "--instances", str(folder), "--placement", "gm",
+                 "--no-collision", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 2 * len(small_instances) and all(r["verified"] == "True" for r in rows)
+    assert len(list((out.parent / "solutions").glob("*.json"))) == len(rows)
+
+
+@pytest.mark.parametrize(
+    "argv, pattern",
+    [
+        (["evaluate", "no/such/run", "--instances", "obj1", "--out", "x.csv"], r"no/such/run: agent: no such"),
+        (["evaluate", "nearest_neighbour", "--instances", "obj1", "--placement", "fast", "--out", "x.csv"],
+         r"--placement: unknown method 'fast'"),
+        (["train", "--env", "table_angle", "--algo", "reinforce", "--timesteps", "10", "--out", "r"], r"--algo: "),
+        (["train", "--timesteps", "0", "--out", "r"], r"--timesteps: must be >= 1"),
+        (["train", "--timesteps", "5", "--resume", "none.zip", "--out", "r"], r"none.zip: --resume: no such"),
+    ],
+)
+def test_bad_command_lines_are_one_line_errors(argv, pattern, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("armtable: error: ")
+    import re
+
+    assert re.search(pattern, err), err
+    assert not list(tmp_path.iterdir())  # nothing written
