@@ -79,7 +79,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     planners = _planners(args.agents)
     instances = _instances(args.instances)
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
-                    samples=args.samples, seed=args.seed, check_collisions=not args.no_collision)  # fmt: skip
+                    samples=args.samples, seed=args.seed, check_collisions=not args.no_collision,
+                    bound=not args.no_bound)  # fmt: skip
     bad_rows = [r for r in rows if not r.verified]
     print(f"{len(rows)} results ({len(bad_rows)} not verified) -> {args.out}", file=sys.stderr)
     return 1 if bad_rows else 0
@@ -113,5 +114,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1)")
     e.add_argument("--seed", type=int, default=0, help="seed of the sampled decoding and of LKH")
     e.add_argument("--no-collision", action="store_true", help="verify without the (slow) python-fcl collision check")
+    e.add_argument("--no-bound", action="store_true", help="do not compute each instance's lower bound and gaps")
     e.add_argument("--out", required=True, help="CSV file to write; solutions go to solutions/ beside it")
     e.set_defaults(func=_cmd_evaluate)

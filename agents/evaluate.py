@@ -162,8 +162,10 @@ def evaluate(
                     error = ""
                 except RuntimeError as exc:  # an agent that reached no complete cycle
                     solution, error = None, str(exc)
-                row = EvalRow(planner.name, decode, placement, instance.name, instance.n_goals, False, False,
-                              float("inf"), float("nan"), float("nan"), float("nan"), "", error)  # fmt: skip
+                nan = float("nan")
+                row = EvalRow(planner.name, decode, placement, instance.name, instance.n_goals, feasible=False,
+                              verified=False, working_time_s=float("inf"), calc_time_s=nan, plan_time_s=nan,
+                              placement_time_s=nan, solution="", error=error)  # fmt: skip
                 if solution is not None:
                     row.calc_time_s = solution.calc_time
                     row.plan_time_s = solution.stats["plan_time_s"]

@@ -64,6 +64,7 @@ class ReinforceConfig:
     batch_size : instances per batch; each is decoded ``samples`` times.
     epoch_batches : batches between validation, baseline tests and checkpoints.
     baseline : ``"samples"`` or ``"rollout"`` (see the module docstring).
+    keep_checkpoints : how many of the newest full checkpoints to keep.
     imitation_batches : batches of phase 1 (0: REINFORCE from the start), of
         ``batch_size * samples`` instances each.
     """
@@ -83,6 +84,7 @@ class ReinforceConfig:
     max_grad_norm: float = 1.0
     epoch_batches: int = 25
     alpha: float = 0.05
+    keep_checkpoints: int = 3
     model: AttentionConfig = field(default_factory=AttentionConfig)
 
     def __post_init__(self) -> None:
@@ -90,6 +92,8 @@ class ReinforceConfig:
             raise ValueError(f"baseline must be 'samples' or 'rollout', got {self.baseline!r}")
         if self.samples < (2 if self.baseline == "samples" else 1):
             raise ValueError(f"samples must be >= 2 with the samples baseline, got {self.samples}")
+        if self.keep_checkpoints < 1:
+            raise ValueError(f"keep_checkpoints must be >= 1, got {self.keep_checkpoints}")
         if not 1 <= self.n_goals[0] <= self.n_goals[1]:
             raise ValueError(f"n_goals must be a range (low, high) with 1 <= low <= high, got {self.n_goals}")
 
@@ -257,6 +261,9 @@ def train_reinforce(
             best_val = float(cand_val.mean())
             save_checkpoint(out / "best.pt", state("policy"))
         save_checkpoint(out / "checkpoints" / f"imitation_{imitated}_steps_{steps}.pt", state("full"))
+        saved = sorted((out / "checkpoints").glob("*.pt"), key=lambda p: p.stat().st_mtime)
+        for old in saved[: -config.keep_checkpoints]:
+            old.unlink()
         bar.set_postfix(val=f"{cand_val.mean():.4f}", best=f"{best_val:.4f}", lkh=f"{val_expert:.4f}")
 
     started = time.perf_counter() - wall

@@ -1,9 +1,11 @@
 """Goal order and configurations optimised together (``--method joint``).
 
 The paper fixes the order by Euclidean distance first and then searches configurations; it
-calls an algorithm that does both "desired". This one starts from the paper's pipeline result
-and improves the *whole* goal order, across cluster boundaries too, with the true cost: every
-candidate order is scored by DM over all table angles and IK branches.
+calls an algorithm that does both "desired". This one starts from the better of the paper's
+pipeline result and LKH's tour on the cheapest-move matrix (the lower bound's matrix: it sees
+the table's rotation, which Euclidean distances do not), placed by DM, and improves the
+*whole* goal order, across cluster boundaries too, with the true cost: every candidate order
+is scored by DM over all table angles and IK branches.
 
 Moves: segment reversal (2-opt) and segment relocation (or-opt, segments of 1 to 3 goals, kept
 or reversed), both within a window of positions, tried in a seeded random order; the first
@@ -27,7 +29,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from planners.bound import goal_distance_matrix
 from planners.instance import Instance
+from planners.ordering import matrix_tour_order
 from planners.search import HOME, SearchGraph, dijkstra_search
 from planners.solver import Solution, Solver, SolverOptions
 
@@ -46,6 +50,8 @@ class JointOptions:
     window : the largest segment length and relocation distance (positions).
     max_evaluations : stop after this many candidate orders (None: no limit); with it, a run
         is deterministic for a seed whatever the machine's speed.
+    matrix_start : also try, as the start, LKH's tour on the cheapest-move matrix
+        (:func:`planners.bound.goal_distance_matrix`) placed by DM; the better start is used.
     """
 
     time_limit: float = 60.0
@@ -55,6 +61,7 @@ class JointOptions:
     start_max_orders: int | None = None
     window: int = 12
     max_evaluations: int | None = None
+    matrix_start: bool = True
 
 
 class OrderTables:
@@ -177,6 +184,13 @@ class JointOptimizer:
         order = list(start.order)
         best = start.working_time
         say(f"[{time.perf_counter() - clock:7.1f} s] start ({opts.start_method}): T = {best:.4f} s")
+        start_kind = opts.start_method
+        if opts.matrix_start:
+            other = [int(g) for g in matrix_tour_order(goal_distance_matrix(self.graph), seed=opts.seed)]
+            value = self.exact(other)
+            say(f"[{time.perf_counter() - clock:7.1f} s] start (LKH on the cheapest-move matrix): T = {value:.4f} s")
+            if value < best - 1e-12:
+                order, best, start_kind = other, value, "matrix_lkh"
         rng = np.random.default_rng(opts.seed)
         tables = OrderTables(self.graph, order)
         evaluations = exact_runs = accepted = 0
@@ -212,6 +226,7 @@ class JointOptimizer:
             **start.stats,
             "start_method": opts.start_method,
             "start_working_time_s": start.working_time,
+            "start_used": start_kind,
             "evaluations": evaluations,
             "exact_evaluations": exact_runs,
             "accepted_moves": accepted,

@@ -96,3 +96,21 @@ def test_bad_command_lines_are_one_line_errors(argv, pattern, tmp_path, capsys, 
 
     assert re.search(pattern, err), err
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_a_planner_that_finds_no_cycle_is_a_row_with_its_reason(small_instances, tmp_path):
+    from agents.policies import Plan, Planner
+
+    class Stuck(Planner):
+        name = "stuck"
+
+        def plan(self, instance, *, decode="greedy", samples=16, seed=0) -> Plan:
+            raise RuntimeError(f"stuck: no complete cycle on {instance.name!r}")
+
+    rows = evaluate([Stuck(), NearestNeighbourOrder()], small_instances[:1], tmp_path / "r.csv", bound=False,
+                    progress=lambda msg: None)  # fmt: skip
+    stuck, nn = rows
+    assert not stuck.verified and not stuck.feasible and stuck.error.startswith("stuck: no complete cycle")
+    assert nn.verified
+    listed = list(csv.DictReader((tmp_path / "r.csv").open()))
+    assert listed[0]["error"] == stuck.error and listed[1]["verified"] == "True"

@@ -39,6 +39,14 @@ def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     ).solve()
     assert sol.feasible
     assert sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
+    # The second start: LKH on the cheapest-move matrix, placed by DM; joint never ends above it.
+    from planners.bound import goal_distance_matrix
+    from planners.ordering import matrix_tour_order
+
+    opt = JointOptimizer(inst, JointOptions(start_method="gm"))
+    matrix_order = [int(g) for g in matrix_tour_order(goal_distance_matrix(opt.graph))]
+    assert sol.working_time <= opt.exact(matrix_order) + 1e-12
+    assert sol.stats["start_used"] in ("gm", "matrix_lkh")
     assert sol.stats["evaluations"] <= 100
     verdict = verify_solution(inst, sol.to_dict())
     assert verdict.valid, verdict.errors
