@@ -4,8 +4,9 @@
                                 [--out benchmarks/results/beyond.json]
 
 For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
-of ``joint`` (order and configurations together, within ``--time-limit``), of the RoboTSP peer,
-the Held-Karp lower bound and every gap to it. ``--random K`` adds K random objects (N = 25..75).
+of ``joint`` (order and configurations together, within ``--time-limit``), of the peers RoboTSP
+(LKH over all goals, then DM) and GTSP (OR-Tools routing, ``--gtsp-limit`` s, then DM), the
+Held-Karp lower bound and every gap to it. ``--random K`` adds K random objects (N = 25..75).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from planners.bound import lower_bound
 from planners.fileio import write_json
 from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
+from planners.gtsp import solve_gtsp
 from planners.joint import JointOptimizer, JointOptions
 from planners.peers import solve_robotsp
 from planners.solver import Solver, SolverOptions
@@ -31,6 +33,7 @@ def main() -> int:
     parser.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
     parser.add_argument("--random", type=int, default=0)
     parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--gtsp-limit", type=float, default=20.0)
     parser.add_argument("--out", default="benchmarks/results/beyond.json")
     args = parser.parse_args()
     instances = [paper_instance(n) for n in args.objects]
@@ -39,7 +42,8 @@ def main() -> int:
         n = int(rng.integers(25, 76))
         instances.append(random_instance(n, np.random.default_rng(5000 + k), name=f"random{k}_n{n}"))
     rows = []
-    header = f"{'object':>14} {'N':>3} {'paper':>16} {'joint':>16} {'robotsp':>16} {'bound':>7} {'joint vs paper':>14}"
+    header = (f"{'object':>14} {'N':>3} {'paper':>16} {'joint':>16} {'robotsp':>16} {'gtsp':>16} {'bound':>7}"
+              f" {'joint vs paper':>14}")  # fmt: skip
     print(header)
     for inst in instances:
         paper = {}
@@ -54,6 +58,9 @@ def main() -> int:
         start = time.perf_counter()
         peer = solve_robotsp(inst)
         peer_calc = time.perf_counter() - start
+        start = time.perf_counter()
+        gtsp = solve_gtsp(inst, time_limit=args.gtsp_limit)
+        gtsp_calc = time.perf_counter() - start
         solver = Solver(inst, SolverOptions(method="dm"))
         bound = lower_bound(solver.graph, upper=joint.working_time)
         valid = verify_solution(inst, joint.to_dict()).valid
@@ -65,11 +72,13 @@ def main() -> int:
             "paper": {m: {"T": t, "calc_s": c} for m, (t, c) in paper.items()},
             "joint": {"T": joint.working_time, "calc_s": joint_calc, "valid": valid},
             "robotsp": {"T": peer.working_time, "calc_s": peer_calc},
+            "gtsp": {"T": gtsp.working_time, "calc_s": gtsp_calc},
             "bound": bound.value,
             "gaps": {
                 "paper": bound.gap(paper[best_method][0]),
                 "joint": bound.gap(joint.working_time),
                 "robotsp": bound.gap(peer.working_time),
+                "gtsp": bound.gap(gtsp.working_time),
             },
             "joint_gain_vs_paper": gain,
         }
@@ -77,7 +86,8 @@ def main() -> int:
         t_p, c_p = paper[best_method]
         print(
             f"{inst.name:>14} {inst.n_goals:3d} {t_p:7.4f} ({c_p:5.1f}s) {joint.working_time:7.4f} ({joint_calc:5.1f}s)"
-            f" {peer.working_time:7.4f} ({peer_calc:5.1f}s) {bound.value:7.4f} {100 * gain:13.1f}%"
+            f" {peer.working_time:7.4f} ({peer_calc:5.1f}s) {gtsp.working_time:7.4f} ({gtsp_calc:5.1f}s)"
+            f" {bound.value:7.4f} {100 * gain:13.1f}%"
             f"{'' if valid else '  INVALID'}",
             flush=True,
         )

@@ -1,11 +1,12 @@
 """Goal order and configurations optimised together (``--method joint``).
 
 The paper fixes the order by Euclidean distance first and then searches configurations; it
-calls an algorithm that does both "desired". This one starts from the better of the paper's
-pipeline result and LKH's tour on the cheapest-move matrix (the lower bound's matrix: it sees
-the table's rotation, which Euclidean distances do not), placed by DM, and improves the
-*whole* goal order, across cluster boundaries too, with the true cost: every candidate order
-is scored by DM over all table angles and IK branches.
+calls an algorithm that does both "desired". This one improves the *whole* goal order, across
+cluster boundaries too, with the true cost: every candidate order is scored by DM over all
+table angles and IK branches. It starts from the paper's pipeline result and, while time is
+left after that local optimum, from LKH's tour on the cheapest-move matrix (the lower bound's
+matrix: it sees the table's rotation, which Euclidean distances do not) placed by DM; the best
+local optimum wins (measured: neither start is better on every paper object).
 
 Moves: segment reversal (2-opt) and segment relocation (or-opt, segments of 1 to 3 goals, kept
 or reversed), both within a window of positions, tried in a seeded random order; the first
@@ -50,8 +51,8 @@ class JointOptions:
     window : the largest segment length and relocation distance (positions).
     max_evaluations : stop after this many candidate orders (None: no limit); with it, a run
         is deterministic for a seed whatever the machine's speed.
-    matrix_start : also try, as the start, LKH's tour on the cheapest-move matrix
-        (:func:`planners.bound.goal_distance_matrix`) placed by DM; the better start is used.
+    matrix_start : also descend from LKH's tour on the cheapest-move matrix
+        (:func:`planners.bound.goal_distance_matrix`), placed by DM, when time is left.
     """
 
     time_limit: float = 60.0
@@ -181,30 +182,31 @@ class JointOptimizer:
         start = self.solver.solve(progress=None)
         if not start.feasible:
             return start
-        order = list(start.order)
-        best = start.working_time
-        say(f"[{time.perf_counter() - clock:7.1f} s] start ({opts.start_method}): T = {best:.4f} s")
-        start_kind = opts.start_method
+        starts = [(start.working_time, [int(i) for i in start.order], opts.start_method)]
+        say(f"[{time.perf_counter() - clock:7.1f} s] start ({opts.start_method}): T = {starts[0][0]:.4f} s")
         if opts.matrix_start:
             other = [int(g) for g in matrix_tour_order(goal_distance_matrix(self.graph), seed=opts.seed)]
             value = self.exact(other)
             say(f"[{time.perf_counter() - clock:7.1f} s] start (LKH on the cheapest-move matrix): T = {value:.4f} s")
-            if value < best - 1e-12:
-                order, best, start_kind = other, value, "matrix_lkh"
+            if np.isfinite(value):
+                starts.append((value, other, "matrix_lkh"))
         rng = np.random.default_rng(opts.seed)
-        tables = OrderTables(self.graph, order)
         evaluations = exact_runs = accepted = 0
         interrupted = time_up = False
-        try:
+
+        def descend(order: list[int], best: float) -> tuple[list[int], float]:
+            """First-improvement local search from ``order`` to a local optimum or the limits."""
+            nonlocal evaluations, exact_runs, accepted, time_up
+            tables = OrderTables(self.graph, order)
             improved = True
             while improved:
                 improved = False
                 for move in _moves(len(order), opts.window, rng):
                     if time.perf_counter() - clock > opts.time_limit:
                         time_up = True
-                        break
+                        return order, best
                     if opts.max_evaluations is not None and evaluations >= opts.max_evaluations:
-                        break
+                        return order, best
                     candidate = _apply(order, move)
                     evaluations += 1
                     if tables.screen(candidate) >= best - 1e-12:
@@ -217,6 +219,17 @@ class JointOptimizer:
                     tables = OrderTables(self.graph, order)  # new collision knowledge or new order
                     if improved:
                         break
+            return order, best
+
+        best, order, start_kind = min(starts, key=lambda s: s[0])
+        try:
+            # Each start in turn (the pipeline's first) while time is left; the best local optimum wins.
+            for value, first, kind in starts:
+                if time_up or (opts.max_evaluations is not None and evaluations >= opts.max_evaluations):
+                    break
+                found, t = descend(list(first), value)
+                if t < best - 1e-12:
+                    best, order, start_kind = t, found, kind
         except KeyboardInterrupt:
             interrupted = True
             say("interrupted: keeping the best solution so far")
@@ -227,6 +240,7 @@ class JointOptimizer:
             "start_method": opts.start_method,
             "start_working_time_s": start.working_time,
             "start_used": start_kind,
+            "start_working_times_s": {kind: value for value, _, kind in starts},
             "evaluations": evaluations,
             "exact_evaluations": exact_runs,
             "accepted_moves": accepted,

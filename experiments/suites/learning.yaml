@@ -1,4 +1,4 @@
-# The learning comparison (issue 5): RL agents against the planner baselines on 24 held-out random
+# The learning comparison (issue 5): RL agents against the planner baselines on 20 held-out random
 # objects, N = 25 .. 75.
 #
 #   armtable experiments run learning --out results/learning
@@ -11,19 +11,18 @@
 # trained) or a baseline order; `placement` is the planner method that places an order (one
 # order, no outer loop); `decode: sample` keeps the best of `samples` sampled orders.
 name: learning
-description: "RL agents vs planner baselines on 24 held-out random objects, N = 25..75"
+description: "RL agents vs planner baselines on 20 held-out random objects, N = 25..75"
 time_limit: 60
 seeds: [0]
 instances:
-  - random: {goals: [25, 35, 45, 55, 65, 75], seeds: [9001, 9002, 9003, 9004]}
+  - random: {goals: [25, 37, 50, 62, 75], seeds: [9001, 9002, 9003, 9004]}
 methods:
   # baselines: an order, placed by a planner method
   - {agent: nearest_neighbour, label: nn_gm, placement: gm}
   - {agent: clustered_lkh, label: lkh_gm, placement: gm}
   - {agent: clustered_lkh, label: lkh_rs_dm1, placement: rs_dm1}
   - {agent: matrix_lkh, label: matrix_lkh_rs_dm1, placement: rs_dm1}
-  # the paper's whole pipeline: outer loop over cluster orders until the time limit
-  - gm
+  # the paper's whole pipeline with its best method: outer loop over cluster orders, 60 s limit
   - rs_dm1
   # agents
   - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_gm, placement: gm}

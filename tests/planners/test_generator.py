@@ -68,3 +68,18 @@ def test_random_spin_keeps_approach_axis():
         assert np.dot(R0[:, 0], R1[:, 0]) == pytest.approx(np.cos(1.2))
         np.testing.assert_allclose(R1.T @ R1, np.eye(3), atol=1e-12)
         assert np.linalg.det(R1) == pytest.approx(1.0)
+
+
+def test_generate_random_count_spreads_n_and_matches_the_library(tmp_path, capsys):
+    from armtable.cli import main
+    from planners.instance import load_instance
+
+    assert main(["generate", "random", "--goals", "5", "9", "--count", "3", "--seed", "40", "--out", str(tmp_path)]) == 0
+    files = sorted(tmp_path.glob("*.json"))
+    assert [f.name for f in files] == ["random_n5_s40.json", "random_n7_s41.json", "random_n9_s42.json"]
+    again = random_instance(7, np.random.default_rng(41), name="random_n7_s41")
+    assert load_instance(files[1]).to_dict() == again.to_dict()
+    for bad in (["--goals", "9", "5"], ["--goals", "5", "--count", "0"], ["--goals", "5", "6", "--count", "2",
+                                                                         "--name", "x"]):  # fmt: skip
+        assert main(["generate", "random", *bad, "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad").exists()

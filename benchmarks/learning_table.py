@@ -1,0 +1,70 @@
+"""The issue-5 table from a learning-suite run: mean T, calc time and gap per entry.
+
+    python benchmarks/learning_table.py results/learning [--bounds benchmarks/results/learning_bounds.json]
+
+Reads ``results.csv`` of ``armtable experiments run learning``; with ``--bounds`` (written by
+``--compute-bounds`` the first time) adds each entry's mean gap to the instance's lower bound.
+Prints a Markdown table, entries in suite order, and how often each entry beats ``nn_gm``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("run_dir")
+    parser.add_argument("--bounds", help="JSON {instance: bound (s)}")
+    parser.add_argument("--compute-bounds", action="store_true", help="compute the bounds and write --bounds")
+    parser.add_argument("--reference", default="nn_gm")
+    args = parser.parse_args()
+    rows = list(csv.DictReader((Path(args.run_dir) / "results.csv").open()))
+    bounds: dict[str, float] = {}
+    if args.bounds and Path(args.bounds).is_file() and not args.compute_bounds:
+        bounds = json.loads(Path(args.bounds).read_text())
+    elif args.compute_bounds:
+        from experiments.suite import load_suite
+        from planners.bound import instance_bound
+        from planners.fileio import write_json
+
+        for ref in load_suite("learning").instances:
+            bounds[ref.name] = instance_bound(ref.build()).value
+            print(f"bound {ref.name}: {bounds[ref.name]:.4f} s", file=sys.stderr)
+        if args.bounds:
+            write_json(args.bounds, bounds)
+    by = defaultdict(dict)
+    order: list[str] = []
+    for r in rows:
+        if r["method"] not in order:
+            order.append(r["method"])
+        ok = r["valid"] == "True"
+        t = float(r["working_time_s"]) if ok else np.inf
+        by[r["method"]][r["instance"]] = (t, float(r["calc_time_s"] or "nan"))
+    instances = sorted({r["instance"] for r in rows})
+    ref = by.get(args.reference, {})
+    print("| entry | solved | mean T (s) | mean calc (s) | mean gap to bound | T below " + args.reference + " |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for m in order:
+        cells = by[m]
+        t = np.array([cells.get(i, (np.inf, np.nan))[0] for i in instances])
+        c = np.array([cells.get(i, (np.inf, np.nan))[1] for i in instances])
+        ok = np.isfinite(t)
+        gap = [t[k] / bounds[i] - 1 for k, i in enumerate(instances) if ok[k] and i in bounds]
+        wins = sum(1 for k, i in enumerate(instances) if ok[k] and i in ref and t[k] < ref[i][0] - 1e-9)
+        mean_t = f"{t[ok].mean():.4f}" if ok.all() else f"{t[ok].mean():.4f} (solved only)" if ok.any() else "-"
+        gap_s = f"{100 * np.mean(gap):.0f} %" if gap else "-"
+        n = len(instances)
+        print(f"| {m} | {ok.sum()}/{n} | {mean_t} | {np.nanmean(c):.2f} | {gap_s} | {wins}/{n} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
