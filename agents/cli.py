@@ -79,7 +79,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     planners = _planners(args.agents)
     instances = _instances(args.instances)
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
-                    samples=args.samples, seed=args.seed, check_collisions=not args.no_collision,
+                    samples=args.samples, seed=args.seed, improve=args.improve, check_collisions=not args.no_collision,
                     bound=not args.no_bound)  # fmt: skip
     bad_rows = [r for r in rows if not r.verified]
     print(f"{len(rows)} results ({len(bad_rows)} not verified) -> {args.out}", file=sys.stderr)
@@ -112,6 +112,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument("--samples", type=int, default=16, help="samples per instance for --decode sample (default 16)")
     e.add_argument("--placement", nargs="+", default=["gm"],
                    help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1)")
+    e.add_argument("--improve", choices=["2opt"], help="local search on each order before placement: 2-opt on the"
+                   " cheapest-move matrix (not for agents that place the goals themselves)")
     e.add_argument("--seed", type=int, default=0, help="seed of the sampled decoding and of LKH")
     e.add_argument("--no-collision", action="store_true", help="verify without the (slow) python-fcl collision check")
     e.add_argument("--no-bound", action="store_true", help="do not compute each instance's lower bound and gaps")

@@ -20,17 +20,32 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+import numpy as np
+
+from agents.features import instance_tensors
 from agents.policies import Planner
 from planners.bound import gap_stats, instance_bound
 from planners.fileio import write_atomic, write_json
 from planners.instance import Instance
+from planners.ordering import two_opt_matrix
 from planners.solver import METHODS, Solution, Solver, SolverOptions
 from planners.verify import verify_solution
 
-__all__ = ["AGENT_PLACEMENT", "EvalRow", "evaluate", "place", "solve_with", "write_csv"]
+__all__ = [
+    "AGENT_PLACEMENT",
+    "IMPROVEMENTS",
+    "EvalRow",
+    "evaluate",
+    "improve_order",
+    "place",
+    "solve_with",
+    "write_csv",
+]
 
 #: The placement of an agent that chose its own configurations.
 AGENT_PLACEMENT = "agent"
+#: Local searches that may improve an order before its placement.
+IMPROVEMENTS = ("2opt",)
 
 
 def place(instance: Instance, order: Sequence[int], method: str) -> tuple[Solution, float]:
@@ -52,24 +67,49 @@ def place(instance: Instance, order: Sequence[int], method: str) -> tuple[Soluti
     return solution, took
 
 
+def improve_order(instance: Instance, order: list[int], improve: str | None) -> tuple[list[int], dict[str, float]]:
+    """``order`` after the local search ``improve`` (None: unchanged) and what it did.
+
+    ``"2opt"``: best-improvement 2-opt (:func:`planners.ordering.two_opt_matrix`) on the
+    cheapest-move matrix of :mod:`agents.features`, the matrix the pointer model learns on.
+    """
+    if improve is None:
+        return order, {}
+    if improve not in IMPROVEMENTS:
+        raise ValueError(f"improve must be one of {IMPROVEMENTS} or None, got {improve!r}")
+    distance = instance_tensors(instance).distance.astype(float)
+
+    def length(o: list[int]) -> float:
+        tour = np.array([0, *(g + 1 for g in o), 0])
+        return float(distance[tour[:-1], tour[1:]].sum())
+
+    better = two_opt_matrix(order, distance)
+    return better, {"matrix_tour_before_s": length(order), "matrix_tour_after_s": length(better)}
+
+
 def solve_with(
     planner: Planner, instance: Instance, *, placement: str = "gm", decode: str = "greedy", samples: int = 16,
-    seed: int = 0,
+    seed: int = 0, improve: str | None = None,
 ) -> Solution:  # fmt: skip
     """``planner``'s plan of ``instance``, placed by ``placement`` (see the module docstring).
 
-    ``calc_time`` is the whole: planning plus placement. ``placement`` must be ``"agent"``
-    exactly for planners that place the goals themselves.
+    ``improve`` (:data:`IMPROVEMENTS`) runs a local search on the plan's order before the
+    placement. ``calc_time`` is the whole: planning, improvement and placement. ``placement``
+    must be ``"agent"`` exactly for planners that place the goals themselves.
     """
     if planner.places != (placement == AGENT_PLACEMENT):
         need = AGENT_PLACEMENT if planner.places else f"one of {list(METHODS)}"
         raise ValueError(f"{planner.name}: placement must be {need}, got {placement!r}")
+    if planner.places and improve is not None:
+        raise ValueError(f"{planner.name} places the goals itself: its order cannot be improved")
     start = time.perf_counter()
     plan = planner.plan(instance, decode=decode, samples=samples, seed=seed)
+    order, improved = improve_order(instance, plan.order, improve)
+    plan.order, plan.stats = order, {**plan.stats, **improved}
     plan_time = time.perf_counter() - start
-    method = f"{planner.name}/{decode}/{placement}"
+    method = f"{planner.name}/{decode}{'+' + improve if improve else ''}/{placement}"
     settings = {**planner.describe(), "decode": decode, "samples": samples if decode == "sample" else 1,
-                "placement": placement, "seed": seed}  # fmt: skip
+                "placement": placement, "improve": improve, "seed": seed}  # fmt: skip
     if plan.path is not None:
         from planners.verify import path_working_time
 
@@ -90,6 +130,7 @@ class EvalRow:
     planner: str
     decode: str
     placement: str
+    improve: str
     instance: str
     n_goals: int
     feasible: bool
@@ -128,6 +169,7 @@ def evaluate(
     decodes: Sequence[str] = ("greedy",),
     samples: int = 16,
     seed: int = 0,
+    improve: str | None = None,
     check_collisions: bool = True,
     bound: bool = True,
     progress: Callable[[str], None] | None = None,
@@ -137,7 +179,8 @@ def evaluate(
     With ``bound``, each instance's lower bound (:func:`planners.bound.instance_bound`) is
     computed once and every row and solution file reports its gap to it.
 
-    Planners that place the goals themselves run once per decode with placement ``"agent"``.
+    Planners that place the goals themselves run once per decode with placement ``"agent"``
+    (and no ``improve``).
     Baselines (planners without decoding choices) run with ``"greedy"`` only.
     """
     say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -155,17 +198,18 @@ def evaluate(
             lower = instance_bound(instance) if bound else None
             for planner, decode, placement in jobs:
                 done += 1
-                label = f"{planner.name}/{decode}/{placement}"
+                better = None if planner.places else improve
+                label = f"{planner.name}/{decode}{'+' + better if better else ''}/{placement}"
                 try:
                     solution = solve_with(planner, instance, placement=placement, decode=decode, samples=samples,
-                                          seed=seed)  # fmt: skip
+                                          seed=seed, improve=better)  # fmt: skip
                     error = ""
                 except RuntimeError as exc:  # an agent that reached no complete cycle
                     solution, error = None, str(exc)
                 nan = float("nan")
-                row = EvalRow(planner.name, decode, placement, instance.name, instance.n_goals, feasible=False,
-                              verified=False, working_time_s=float("inf"), calc_time_s=nan, plan_time_s=nan,
-                              placement_time_s=nan, solution="", error=error)  # fmt: skip
+                row = EvalRow(planner.name, decode, placement, better or "", instance.name, instance.n_goals,
+                              feasible=False, verified=False, working_time_s=float("inf"), calc_time_s=nan,
+                              plan_time_s=nan, placement_time_s=nan, solution="", error=error)  # fmt: skip
                 if solution is not None:
                     row.calc_time_s = solution.calc_time
                     row.plan_time_s = solution.stats["plan_time_s"]
@@ -177,7 +221,8 @@ def evaluate(
                             row.gap_to_lower_bound = solution.stats["gap_to_lower_bound"]
                         data = solution.to_dict()
                         verdict = verify_solution(instance, data, check_collisions=check_collisions)
-                        name = f"{_safe(instance.name)}__{_safe(planner.name)}_{decode}_{placement}.json"
+                        what = f"{decode}_{better}" if better else decode
+                        name = f"{_safe(instance.name)}__{_safe(planner.name)}_{what}_{placement}.json"
                         write_json(folder / name, data)
                         row.feasible, row.verified = True, verdict.valid
                         row.working_time_s, row.solution = solution.working_time, f"solutions/{name}"

@@ -25,6 +25,7 @@ def main() -> int:
     parser.add_argument("--bounds", help="JSON {instance: bound (s)}")
     parser.add_argument("--compute-bounds", action="store_true", help="compute the bounds and write --bounds")
     parser.add_argument("--reference", default="nn_gm")
+    parser.add_argument("--figure", help="also draw mean T per entry (PNG), with the mean lower bound")
     args = parser.parse_args()
     rows = list(csv.DictReader((Path(args.run_dir) / "results.csv").open()))
     bounds: dict[str, float] = {}
@@ -45,11 +46,13 @@ def main() -> int:
     for r in rows:
         if r["method"] not in order:
             order.append(r["method"])
-        ok = r["valid"] == "True"
+        ok = r["valid"].lower() == "true"
         t = float(r["working_time_s"]) if ok else np.inf
         by[r["method"]][r["instance"]] = (t, float(r["calc_time_s"] or "nan"))
     instances = sorted({r["instance"] for r in rows})
     ref = by.get(args.reference, {})
+    if args.figure:
+        _figure(args.figure, order, by, instances, bounds)
     print("| entry | solved | mean T (s) | mean calc (s) | mean gap to bound | T below " + args.reference + " |")
     print("| --- | --- | --- | --- | --- | --- |")
     for m in order:
@@ -64,6 +67,37 @@ def main() -> int:
         n = len(instances)
         print(f"| {m} | {ok.sum()}/{n} | {mean_t} | {np.nanmean(c):.2f} | {gap_s} | {wins}/{n} |")
     return 0
+
+
+def _figure(path: str, order: list[str], by: dict, instances: list[str], bounds: dict[str, float]) -> None:
+    """Horizontal bars: mean T (s) per entry over the instances it solved, min-max whiskers."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from planners.fileio import write_atomic
+
+    fig, ax = plt.subplots(figsize=(8, 0.45 * len(order) + 1.2))
+    for k, m in enumerate(order):
+        t = np.array([by[m][i][0] for i in instances if i in by[m] and np.isfinite(by[m][i][0])])
+        ax.barh(k, t.mean(), color="tab:blue" if "pointer" in m or "ppo" in m else "tab:gray")
+        ax.errorbar(t.mean(), k, xerr=[[t.mean() - t.min()], [t.max() - t.mean()]], color="k", capsize=3)
+        ax.text(t.max() + 0.2, k, f"{t.mean():.2f}", va="center", fontsize=8)
+    if bounds:
+        ax.axvline(np.mean([bounds[i] for i in instances if i in bounds]), color="tab:red", ls="--",
+                   label="mean lower bound")  # fmt: skip
+        ax.legend(loc="lower right")
+    ax.set_yticks(range(len(order)), order)
+    ax.invert_yaxis()
+    ax.set_xlabel("working time T [s], mean over the held-out objects (whiskers: min..max)")
+    ax.set_title(f"Agents (blue) and baselines on {len(instances)} held-out objects")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    write_atomic(path, buf.getvalue())
 
 
 if __name__ == "__main__":

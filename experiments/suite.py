@@ -21,7 +21,8 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
         placement: dm              #   clustered_lkh, matrix_lkh; optional: placement (a method of
         decode: sample             #   Table II; default gm, "agent" for a TableAngle agent),
-        samples: 16                #   decode (greedy or sample), samples (default 16)
+        samples: 16                #   decode (greedy or sample), samples (default 16), improve
+        improve: 2opt              #   (2opt: 2-opt on the cheapest-move matrix before placement)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
 SolverOptions field whose value differs from the SolverOptions default.
@@ -49,7 +50,7 @@ BUILTIN_SUITES = Path(__file__).with_name("suites")
 _DEFAULT_TIME_LIMIT = 1200.0
 _TOP = ("name", "description", "time_limit", "seeds", "instances", "methods")
 _MINIMUM = {"max_orders": 1}
-_AGENT = ("agent", "label", "placement", "decode", "samples")
+_AGENT = ("agent", "label", "placement", "decode", "samples", "improve")
 _RANDOM = ("goals", "seeds", "random_spin")
 
 
@@ -251,6 +252,12 @@ def _parse_agent(a: Fields) -> MethodSpec:
             raise a.error("decode", f"must be greedy or sample, got {options['decode']!r}")
     if "samples" in a.data:
         options["samples"] = a.integer("samples", None, minimum=1)
+    if "improve" in a.data:
+        options["improve"] = a.string("improve")
+        if options["improve"] != "2opt":
+            raise a.error("improve", f"must be 2opt, got {options['improve']!r}")
+        if planner.places:
+            raise a.error("improve", f"{planner.name} places the goals itself: its order cannot be improved")
     return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options)
 
 

@@ -137,7 +137,8 @@ def _execute_agent(spec: RunSpec) -> RunResult:
         planner = _planner(spec.settings["agent"])
         placement = spec.settings.get("placement", "agent" if planner.places else "gm")
         solution = solve_with(planner, instance, placement=placement, decode=spec.settings.get("decode", "greedy"),
-                              samples=spec.settings.get("samples", 16), seed=spec.seed)  # fmt: skip
+                              samples=spec.settings.get("samples", 16), seed=spec.seed,
+                              improve=spec.settings.get("improve"))  # fmt: skip
         times = {"setup_time_s": 0.0, "search_time_s": solution.calc_time}
         stats = {"orders_tried": 1, "orders_infeasible": 0 if solution.feasible else 1, "time_limit_reached": False,
                  **_as_json(solution.stats)}  # fmt: skip

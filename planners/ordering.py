@@ -67,6 +67,7 @@ __all__ = [
     "order_clusters",
     "path_length",
     "tour_order",
+    "two_opt_matrix",
     "two_opt_neighbours",
 ]
 
@@ -243,23 +244,32 @@ def order_clusters(means: np.ndarray, home: np.ndarray) -> list[int]:
     order = list(range(k))
     if k < 3:
         return order
-    dist = _distance_matrix(np.vstack([p0, pts]))
+    return two_opt_matrix(order, _distance_matrix(np.vstack([p0, pts])))
+
+
+def two_opt_matrix(order: Sequence[int], dist: np.ndarray) -> list[int]:
+    """Best-improvement 2-opt of the closed tour ``home -> order -> home`` on a symmetric matrix.
+
+    ``dist`` is ``(K + 1, K + 1)`` with home at index 0 and item ``c`` at ``c + 1``; home stays
+    at both ends, so a move reverses one contiguous segment of ``order``. Applies the best
+    improving reversal (ties: the first found, scanning segment start then end ascending) until
+    none improves by more than a relative ``1e-12`` of the tour length: a 2-opt local optimum.
+    """
+    order = [int(c) for c in order]
+    k = len(order)
+    if k < 3:
+        return order
+    dist = np.asarray(dist, dtype=float)
+    i_idx, j_idx = np.triu_indices(k, 1)  # row-major: segment start, then end, ascending
     while True:
         tol = _TWO_OPT_RTOL * max(_closed_tour_length(order, dist), 1e-300)
-        best_delta, best_ij = -tol, None
-        nodes = [0, *(c + 1 for c in order), 0]  # nodes[p + 1] is order[p]
-        for i in range(k - 1):
-            prev = nodes[i]
-            first = nodes[i + 1]
-            for j in range(i + 1, k):
-                last = nodes[j + 1]
-                nxt = nodes[j + 2]
-                delta = dist[prev, last] + dist[first, nxt] - dist[prev, first] - dist[last, nxt]
-                if delta < best_delta:
-                    best_delta, best_ij = delta, (i, j)
-        if best_ij is None:
+        a = np.array([0, *(c + 1 for c in order), 0])  # a[p + 1] is order[p]
+        prev, first, last, nxt = a[i_idx], a[i_idx + 1], a[j_idx + 1], a[j_idx + 2]
+        delta = dist[prev, last] + dist[first, nxt] - dist[prev, first] - dist[last, nxt]
+        m = int(np.argmin(delta))
+        if not delta[m] < -tol:
             return order
-        i, j = best_ij
+        i, j = int(i_idx[m]), int(j_idx[m])
         order[i : j + 1] = order[i : j + 1][::-1]
 
 

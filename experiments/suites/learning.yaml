@@ -30,3 +30,6 @@ methods:
   - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_rs_dm1, placement: rs_dm1, decode: sample, samples: 16}
   - {agent: agents/checkpoints/ppo_goal_ordering.zip, label: ppo_order_gm, placement: gm}
   - {agent: agents/checkpoints/ppo_table_angle.zip, label: ppo_angle}
+  # agents + a local search: 2-opt on the cheapest-move matrix before the placement
+  - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_2opt_rs_dm1, placement: rs_dm1, decode: sample, samples: 16, improve: 2opt}
+  - {agent: nearest_neighbour, label: nn_2opt_rs_dm1, placement: rs_dm1, improve: 2opt}

@@ -114,3 +114,18 @@ def test_a_planner_that_finds_no_cycle_is_a_row_with_its_reason(small_instances,
     assert nn.verified
     listed = list(csv.DictReader((tmp_path / "r.csv").open()))
     assert listed[0]["error"] == stuck.error and listed[1]["verified"] == "True"
+
+
+def test_two_opt_improvement_never_lengthens_the_matrix_tour_and_is_recorded(small_instances, tmp_path):
+    instance = small_instances[1]
+    plain = solve_with(NearestNeighbourOrder(), instance, placement="gm")
+    better = solve_with(NearestNeighbourOrder(), instance, placement="gm", improve="2opt")
+    stats = better.stats
+    assert stats["matrix_tour_after_s"] <= stats["matrix_tour_before_s"] + 1e-9
+    assert sorted(better.order) == sorted(plain.order) and better.settings["improve"] == "2opt"
+    assert better.method == "nearest_neighbour/greedy+2opt/gm"
+    rows = evaluate([NearestNeighbourOrder()], [instance], tmp_path / "r.csv", improve="2opt", bound=False,
+                    progress=lambda msg: None)  # fmt: skip
+    assert rows[0].improve == "2opt" and rows[0].working_time_s == pytest.approx(better.working_time)
+    with pytest.raises(ValueError, match="improve must be one of"):
+        solve_with(NearestNeighbourOrder(), instance, improve="3opt")

@@ -77,6 +77,7 @@ methods:
          "unknown method 'fast'"),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, decode: beam}]\n", "methods[0].decode", "greedy or"),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, samples: 0}]\n", "methods[0].samples", ">= 1"),
+        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, improve: 3opt}]\n", "methods[0].improve", "must be 2opt"),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, temperature: 2}]\n", "methods[0].temperature",
          "unknown field"),
         ("instances: [obj1]\nmethods: [gm, {method: gm, label: g2}]\n", "methods[1]", "same method and settings"),

@@ -74,7 +74,8 @@ def test_generate_random_count_spreads_n_and_matches_the_library(tmp_path, capsy
     from armtable.cli import main
     from planners.instance import load_instance
 
-    assert main(["generate", "random", "--goals", "5", "9", "--count", "3", "--seed", "40", "--out", str(tmp_path)]) == 0
+    argv = ["generate", "random", "--goals", "5", "9", "--count", "3", "--seed", "40", "--out", str(tmp_path)]
+    assert main(argv) == 0
     files = sorted(tmp_path.glob("*.json"))
     assert [f.name for f in files] == ["random_n5_s40.json", "random_n7_s41.json", "random_n9_s42.json"]
     again = random_instance(7, np.random.default_rng(41), name="random_n7_s41")

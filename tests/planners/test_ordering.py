@@ -565,3 +565,23 @@ def test_tour_order_is_an_optimal_closed_tour_on_small_sets(seed):
     assert sorted(order.tolist()) == list(range(n))
     best = min(path_length(pts, list(p), home) for p in permutations(range(n)))
     assert path_length(pts, order, home) == pytest.approx(best, rel=1e-5)
+
+
+def test_two_opt_matrix_reaches_a_local_optimum_never_longer_than_its_start():
+    from planners.ordering import two_opt_matrix
+
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(size=(12, 2))
+    dist = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
+
+    def length(order):
+        nodes = [0, *(c + 1 for c in order), 0]
+        return sum(dist[a, b] for a, b in itertools.pairwise(nodes))
+
+    start = list(rng.permutation(11))
+    better = two_opt_matrix(start, dist)
+    assert sorted(better) == list(range(11)) and length(better) <= length(start) + 1e-12
+    for i in range(11):  # no single reversal improves it
+        for j in range(i + 1, 11):
+            moved = better[:i] + better[i : j + 1][::-1] + better[j + 1 :]
+            assert length(moved) >= length(better) - 1e-9
