@@ -23,8 +23,11 @@ def test_builtin_suites_load():
     assert plan_runs(paper)[0].settings == {"method": "gm", "time_limit": 60.0}
     assert all(m.options["time_limit"] == 60 for m in paper.methods)
     learning = load_suite("learning")
-    assert {i.n_goals for i in learning.instances} == {25, 50, 75}
+    sizes = [i.n_goals for i in learning.instances]
+    assert len(sizes) >= 20 and min(sizes) == 25 and max(sizes) == 75  # issue 5: >= 20 held-out, N = 25..75
     assert any(m.agent for m in learning.methods) and any(m.method for m in learning.methods)
+    # Held out: no instance seed is a training pool seed (agents/checkpoints/README.md).
+    assert not {i.seed for i in learning.instances} & {7000, 7001, 7100, 7101}
 
 
 def test_a_user_suite_with_every_kind_of_entry(tmp_path, obj1):
