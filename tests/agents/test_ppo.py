@@ -75,3 +75,12 @@ def test_bad_configs_are_refused():
         PPOConfig(env="chess")
     with pytest.raises(ValueError, match="n_goals"):
         PPOConfig(n_goals=(10, 80), max_goals=75)
+
+
+def test_an_object_larger_than_the_policy_observation_is_a_clear_error(order_run):
+    from planners.generator import random_instance
+
+    agent = load_agent(order_run)
+    big = random_instance(10, np.random.default_rng(3), name="big")
+    with pytest.raises(RuntimeError, match=r"'big' has 10 goals, more than the 8 this policy's observation holds"):
+        agent.plan(big)
