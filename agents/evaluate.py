@@ -24,7 +24,7 @@ import numpy as np
 
 from agents.features import instance_tensors
 from agents.policies import Planner
-from planners.bound import gap_stats, instance_bound
+from planners.bound import gap_stats, instance_bound, tour_length
 from planners.fileio import write_atomic, write_json
 from planners.instance import Instance
 from planners.ordering import two_opt_matrix
@@ -38,6 +38,7 @@ __all__ = [
     "evaluate",
     "improve_order",
     "place",
+    "resolve_placement",
     "solve_with",
     "write_csv",
 ]
@@ -80,26 +81,40 @@ def improve_order(instance: Instance, order: list[int], improve: str | None) -> 
     distance = instance_tensors(instance).distance.astype(float)
 
     def length(o: list[int]) -> float:
-        tour = np.array([0, *(g + 1 for g in o), 0])
-        return float(distance[tour[:-1], tour[1:]].sum())
+        return tour_length(distance, np.array([0, *(g + 1 for g in o)]))
 
     better = two_opt_matrix(order, distance)
     return better, {"matrix_tour_before_s": length(order), "matrix_tour_after_s": length(better)}
 
 
+def resolve_placement(planner: Planner, placement: str | None) -> str:
+    """``placement`` checked for ``planner``; None gives its default (``"agent"`` if it places, else ``"gm"``).
+
+    ``ValueError`` if ``"agent"`` is given for an order-only planner or the other way round,
+    or if it is no planner method.
+    """
+    if placement is None:
+        return AGENT_PLACEMENT if planner.places else "gm"
+    if planner.places != (placement == AGENT_PLACEMENT):
+        need = AGENT_PLACEMENT if planner.places else f"one of {list(METHODS)}"
+        raise ValueError(f"{planner.name}: placement must be {need}, got {placement!r}")
+    if not planner.places and placement not in METHODS:
+        raise ValueError(f"unknown method {placement!r}; known: {', '.join(METHODS)}")
+    return placement
+
+
 def solve_with(
-    planner: Planner, instance: Instance, *, placement: str = "gm", decode: str = "greedy", samples: int = 16,
-    seed: int = 0, improve: str | None = None,
+    planner: Planner, instance: Instance, *, placement: str | None = None, decode: str = "greedy",
+    samples: int = 16, seed: int = 0, improve: str | None = None,
 ) -> Solution:  # fmt: skip
     """``planner``'s plan of ``instance``, placed by ``placement`` (see the module docstring).
 
     ``improve`` (:data:`IMPROVEMENTS`) runs a local search on the plan's order before the
     placement. ``calc_time`` is the whole: planning, improvement and placement. ``placement``
-    must be ``"agent"`` exactly for planners that place the goals themselves.
+    (:func:`resolve_placement`; None: the planner's default) must be ``"agent"`` exactly for
+    planners that place the goals themselves.
     """
-    if planner.places != (placement == AGENT_PLACEMENT):
-        need = AGENT_PLACEMENT if planner.places else f"one of {list(METHODS)}"
-        raise ValueError(f"{planner.name}: placement must be {need}, got {placement!r}")
+    placement = resolve_placement(planner, placement)
     if planner.places and improve is not None:
         raise ValueError(f"{planner.name} places the goals itself: its order cannot be improved")
     start = time.perf_counter()

@@ -17,6 +17,7 @@ The tensors of several instances are padded to one size by :func:`collate`.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -53,9 +54,14 @@ class InstanceTensors:
         return self.features.shape[0] - 1
 
 
-def instance_tensors(instance: Instance, solver: Solver | None = None) -> InstanceTensors:
-    """Features and move-time matrix of ``instance`` (``solver``: one already built for it, to share its graph)."""
-    solver = solver or Solver(instance, SolverOptions(method="gm"))
+@functools.lru_cache(maxsize=16)
+def instance_tensors(instance: Instance) -> InstanceTensors:
+    """Features and move-time matrix of ``instance``.
+
+    Cached per instance (the matrix costs ~0.4 s at N = 75): a plan, its improvement and the
+    next planner on the same instance share one computation. The arrays must not be modified.
+    """
+    solver = Solver(instance, SolverOptions(method="gm"))
     distance = np.minimum(goal_distance_matrix(solver.graph), MAX_TIME)
     n = instance.n_goals
     poses = instance.goal_poses()
@@ -66,7 +72,9 @@ def instance_tensors(instance: Instance, solver: Solver | None = None) -> Instan
     features[1 + np.arange(n), 6 + np.array([FACES.index(f) for f in instance.faces()], dtype=int)] = 1.0
     features[0, 11] = 1.0
     features[:, 12] = distance[0] / TIME_SCALE
-    return InstanceTensors(instance.name, features.astype(np.float32), distance.astype(np.float32))
+    tensors = InstanceTensors(instance.name, features.astype(np.float32), distance.astype(np.float32))
+    tensors.features.flags.writeable = tensors.distance.flags.writeable = False  # shared by the cache
+    return tensors
 
 
 @dataclass(frozen=True)

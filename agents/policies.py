@@ -178,13 +178,10 @@ class _PPOAgent(Planner):
 
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
         _check_decode(decode, samples)
-        from envs.generator import FixedInstanceGenerator
-
         if instance.n_goals > self.max_goals:
             raise RuntimeError(f"{self.name}: {instance.name!r} has {instance.n_goals} goals, more than the "
                                f"{self.max_goals} this policy's observation holds ({self.path})")  # fmt: skip
         env = self._env(instance)
-        env.generator = FixedInstanceGenerator([instance])
         if decode == "sample":
             self.model.set_random_seed(int(seed))
         draws = 1 if decode == "greedy" else samples

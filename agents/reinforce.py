@@ -39,6 +39,7 @@ import torch
 from agents.attention import AttentionConfig, AttentionModel
 from agents.features import InstanceTensors, collate, instance_tensors
 from envs.generator import RandomInstanceGenerator
+from planners.bound import tour_length
 from planners.fileio import write_atomic, write_json
 from planners.ordering import matrix_tour_order
 
@@ -221,7 +222,7 @@ def train_reinforce(
     val = _pool(RandomInstanceGenerator((low, high), pool_size=config.val_size, pool_seed=config.pool_seed + 1),
                 "validation pool", progress)  # fmt: skip
     experts = [expert_order(it, config.seed) for it in train] if config.imitation_batches else []
-    val_expert = float(np.mean([_tour_cost(it, expert_order(it, config.seed)) for it in val]))
+    val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1]) for it in val]))
     base_val = _greedy_costs(baseline, val, 32)
     if resume is None:
         best_val = float(base_val.mean())
@@ -322,11 +323,6 @@ def train_reinforce(
                "interrupted": interrupted, "policy": str(out / "best.pt")}  # fmt: skip
     write_json(out / "summary.json", summary)
     return summary
-
-
-def _tour_cost(item: InstanceTensors, order: np.ndarray) -> float:
-    tour = np.concatenate([[0], np.asarray(order) + 1, [0]])
-    return float(item.distance[tour[:-1], tour[1:]].sum())
 
 
 class _NullWriter:

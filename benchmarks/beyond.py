@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.bound import lower_bound
+from planners.bound import instance_bound
 from planners.fileio import write_json
 from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
 from planners.gtsp import solve_gtsp
@@ -61,8 +61,7 @@ def main() -> int:
         start = time.perf_counter()
         gtsp = solve_gtsp(inst, time_limit=args.gtsp_limit)
         gtsp_calc = time.perf_counter() - start
-        solver = Solver(inst, SolverOptions(method="dm"))
-        bound = lower_bound(solver.graph, upper=joint.working_time)
+        bound = instance_bound(inst, upper=joint.working_time)
         valid = verify_solution(inst, joint.to_dict()).valid
         gain = 1.0 - joint.working_time / paper[best_method][0]
         row = {

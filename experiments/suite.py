@@ -230,8 +230,8 @@ def _file_instance(text: str, source: str, where: str, base: Path) -> InstanceRe
 
 def _parse_agent(a: Fields) -> MethodSpec:
     """An ``agent:`` entry; the checkpoint is loaded here, so a bad one fails before any run."""
-    from agents.policies import resolve_planner
-    from planners.solver import METHODS
+    from agents.evaluate import IMPROVEMENTS, resolve_placement
+    from agents.policies import DECODES, resolve_planner
 
     spec = a.string("agent")
     try:
@@ -241,21 +241,20 @@ def _parse_agent(a: Fields) -> MethodSpec:
     options: dict[str, Any] = {}
     if "placement" in a.data:
         options["placement"] = a.string("placement")
-    placement = options.get("placement", "agent" if planner.places else "gm")
-    if planner.places and placement != "agent":
-        raise a.error("placement", f"{planner.name} places the goals itself: give placement: agent or none")
-    if not planner.places and placement not in METHODS:
-        raise a.error("placement", f"unknown method {placement!r}; known: {', '.join(METHODS)}")
+        try:
+            resolve_placement(planner, options["placement"])
+        except ValueError as exc:
+            raise a.error("placement", str(exc)) from None
     if "decode" in a.data:
         options["decode"] = a.string("decode")
-        if options["decode"] not in ("greedy", "sample"):
-            raise a.error("decode", f"must be greedy or sample, got {options['decode']!r}")
+        if options["decode"] not in DECODES:
+            raise a.error("decode", f"must be {' or '.join(DECODES)}, got {options['decode']!r}")
     if "samples" in a.data:
         options["samples"] = a.integer("samples", None, minimum=1)
     if "improve" in a.data:
         options["improve"] = a.string("improve")
-        if options["improve"] != "2opt":
-            raise a.error("improve", f"must be 2opt, got {options['improve']!r}")
+        if options["improve"] not in IMPROVEMENTS:
+            raise a.error("improve", f"must be {' or '.join(IMPROVEMENTS)}, got {options['improve']!r}")
         if planner.places:
             raise a.error("improve", f"{planner.name} places the goals itself: its order cannot be improved")
     return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options)

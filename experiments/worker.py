@@ -135,8 +135,8 @@ def _execute_agent(spec: RunSpec) -> RunResult:
         warm_up()
         instance = _instance(spec.instance)
         planner = _planner(spec.settings["agent"])
-        placement = spec.settings.get("placement", "agent" if planner.places else "gm")
-        solution = solve_with(planner, instance, placement=placement, decode=spec.settings.get("decode", "greedy"),
+        solution = solve_with(planner, instance, placement=spec.settings.get("placement"),
+                              decode=spec.settings.get("decode", "greedy"),
                               samples=spec.settings.get("samples", 16), seed=spec.seed,
                               improve=spec.settings.get("improve"))  # fmt: skip
         times = {"setup_time_s": 0.0, "search_time_s": solution.calc_time}
