@@ -1,7 +1,7 @@
 """Beyond the paper: joint optimisation and peers against the best paper method, with the bound.
 
     python benchmarks/beyond.py [--objects obj1 ...] [--random K] [--time-limit 60]
-                                [--out benchmarks/results/beyond.json]
+                                [--out benchmarks/results/beyond.json] [--figure anytime.png]
 
 For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
 of ``joint`` (order and configurations together, within ``--time-limit``), of the peers RoboTSP
@@ -35,6 +35,7 @@ def main() -> int:
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--gtsp-limit", type=float, default=20.0)
     parser.add_argument("--out", default="benchmarks/results/beyond.json")
+    parser.add_argument("--figure", default=None, help="also draw joint's anytime curves (PNG)")
     args = parser.parse_args()
     instances = [paper_instance(n) for n in args.objects]
     rng = np.random.default_rng(2026)
@@ -69,7 +70,13 @@ def main() -> int:
             "n_goals": inst.n_goals,
             "paper_best_method": best_method,
             "paper": {m: {"T": t, "calc_s": c} for m, (t, c) in paper.items()},
-            "joint": {"T": joint.working_time, "calc_s": joint_calc, "valid": valid},
+            "joint": {
+                "T": joint.working_time,
+                "calc_s": joint_calc,
+                "valid": valid,
+                "kicks": joint.stats["kicks"],
+                "improvements": joint.stats["improvements"],  # [calc time (s), T (s)] of each new best
+            },
             "robotsp": {"T": peer.working_time, "calc_s": peer_calc},
             "gtsp": {"T": gtsp.working_time, "calc_s": gtsp_calc},
             "bound": bound.value,
@@ -90,9 +97,42 @@ def main() -> int:
             f"{'' if valid else '  INVALID'}",
             flush=True,
         )
-    write_json(Path(args.out), {"time_limit_s": args.time_limit, "rows": rows})
+        write_json(Path(args.out), {"time_limit_s": args.time_limit, "rows": rows})  # after every row
+    gains = [r["joint_gain_vs_paper"] for r in rows]
+    if gains:
+        print(f"joint vs the best paper method: min {100 * min(gains):.1f}%, mean {100 * np.mean(gains):.1f}%")
     print(f"wrote {args.out}", file=sys.stderr)
+    if args.figure:
+        anytime_figure(rows, Path(args.figure))
+        print(f"wrote {args.figure}", file=sys.stderr)
     return 0
+
+
+def anytime_figure(rows: list[dict], out: Path) -> None:
+    """T of ``joint``'s best so far against calc time, relative to the best paper method (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from experiments.figures import save_png
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for r in rows:
+        if r["n_goals"] and not r["object"].startswith("obj"):
+            continue  # the paper objects only: one line each stays readable
+        paper = r["paper"][r["paper_best_method"]]["T"]
+        pts = np.array(r["joint"]["improvements"] + [[r["joint"]["calc_s"], r["joint"]["T"]]])
+        ax.step(pts[:, 0], pts[:, 1] / paper, where="post", label=f"{r['object']} (N={r['n_goals']})")
+    ax.axhline(0.95, color="grey", linestyle="--", linewidth=1.0, label="5 % below the paper's best")
+    ax.axhline(1.0, color="black", linewidth=0.8)
+    ax.set_xlabel("calculation time (s)")
+    ax.set_ylabel("T / T of the best paper method")
+    ax.set_title("joint: best working time so far")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_png(fig, out, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

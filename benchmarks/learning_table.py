@@ -71,14 +71,12 @@ def main() -> int:
 
 def _figure(path: str, order: list[str], by: dict, instances: list[str], bounds: dict[str, float]) -> None:
     """Horizontal bars: mean T (s) per entry over the instances it solved, min-max whiskers."""
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from planners.fileio import write_atomic
+    from experiments.figures import save_png
 
     fig, ax = plt.subplots(figsize=(8, 0.45 * len(order) + 1.2))
     for k, m in enumerate(order):
@@ -95,9 +93,7 @@ def _figure(path: str, order: list[str], by: dict, instances: list[str], bounds:
     ax.set_xlabel("working time T [s], mean over the held-out objects (whiskers: min..max)")
     ax.set_title(f"Agents (blue) and baselines on {len(instances)} held-out objects")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    write_atomic(path, buf.getvalue())
+    save_png(fig, path, dpi=120)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ import numpy as np
 from experiments.summary import Summary
 from planners.fileio import write_atomic
 
-__all__ = ["FIGURES", "draw_figures"]
+__all__ = ["FIGURES", "draw_figures", "save_png"]
 
 #: File names of the figures, in the order they appear in the report.
 FIGURES = ("fig6_working_time.png", "fig7_calc_time.png", "scaling_calc_time.png")
@@ -41,9 +41,10 @@ def _colors():
     return matplotlib.colormaps["tab10"]
 
 
-def _save(fig, path: Path) -> None:
+def save_png(fig, path: Path, dpi: int = 130) -> None:
+    """Write a matplotlib figure as PNG atomically (temp file, then rename)."""
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=130)
+    fig.savefig(buffer, format="png", dpi=dpi)
     write_atomic(path, buffer.getvalue())
 
 
@@ -89,7 +90,7 @@ def _grouped_bars(s: Summary, value: Callable[[str, str], float | None], ylabel:
     ax.grid(axis="y", alpha=0.3)
     ax.set_axisbelow(True)
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="method", title_fontsize=8)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def _scaling(s: Summary, path: Path) -> None:
@@ -112,7 +113,7 @@ def _scaling(s: Summary, path: Path) -> None:
     ax.set_title("Calculation time against N (dots: instances, lines: mean)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="method", title_fontsize=8)
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def draw_figures(s: Summary, out_dir: str | Path) -> list[Path]:

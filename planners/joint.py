@@ -1,25 +1,40 @@
 """Goal order and configurations optimised together (``--method joint``).
 
 The paper fixes the order by Euclidean distance first and then searches configurations; it
-calls an algorithm that does both "desired". This one improves the *whole* goal order, across
-cluster boundaries too, with the true cost: every candidate order is scored by DM over all
-table angles and IK branches. It starts from the paper's pipeline result and, while time is
-left after that local optimum, from LKH's tour on the cheapest-move matrix (the lower bound's
-matrix: it sees the table's rotation, which Euclidean distances do not) placed by DM; the best
-local optimum wins (measured: neither start is better on every paper object).
+calls an algorithm that does both "desired". This one is an iterated local search over the
+*whole* goal order (across cluster boundaries too) whose every accepted value is the true cost:
+DM over all table angles and IK branches of the order.
 
-Moves: segment reversal (2-opt) and segment relocation (or-opt, segments of 1 to 3 goals, kept
-or reversed), both within a window of positions, tried in a seeded random order; the first
-improving move is taken (local search to a local optimum, or until the time limit).
+1. **Starts.** The paper's pipeline result (``start_method``, DM by default) and LKH's tour on
+   the cheapest-move matrix (the lower bound's matrix, which sees the table's rotation) placed
+   by DM. Each start is taken to a local optimum; the best is the incumbent.
+2. **Local search, configuration tours.** With every goal's configuration fixed to the one DM
+   chose, the best order is a plain symmetric TSP over N + 1 fixed configurations: move times
+   by eq. (3), colliding straight moves penalised. LKH (elkai) solves it; DM then re-chooses the
+   configurations for that order, and the two alternate while T falls. The current order is a
+   tour of those same configurations, so a tour LKH finds shorter without colliding moves can
+   only lower T, and DM is exact: each step is a descent in the joint space of order and
+   configuration. This is what makes moves across the whole tour cheap: one LKH call (tens of
+   ms) replaces thousands of segment moves.
+3. **Local search, segment moves** (``segment_evaluations`` per local search, 0 to skip):
+   2-opt reversals and or-opt relocations of 1 to 3 goals within a window of positions, in a
+   seeded random order, first improvement. Screened incrementally (below), exact DM for the
+   survivors.
+4. **Kicks.** A double bridge (three random cuts, the segments swapped) of the incumbent, placed
+   by DM and taken to a local optimum; kept if it beats the incumbent. Until the time limit or
+   ``max_kicks``; Ctrl-C keeps the incumbent.
 
-Incremental evaluation: the current order keeps forward tables ``F_s`` (cheapest cost from home
-to each vertex of stage s) and backward tables ``B_s`` (cheapest cost from each vertex of stage s
-back home), over the moves not known to collide. A candidate that changes positions lo..hi is
-screened by recomputing only that segment: ``min(F_{lo-1} -> new segment -> B_{hi+1})``. This
-equals what a full DM's first round would compute, and it is a lower bound on the candidate's
-exact DM value (knowing more collisions only raises costs), so a candidate that cannot beat the
-best T is dropped without a single collision check. Survivors get an exact lazy DM (with the
-best T as its bound); only exact values are ever accepted.
+Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
+(cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
+from each vertex of stage s back home), over the moves not known to collide. A candidate that
+changes positions lo..hi is screened by recomputing only that segment:
+``min(F_{lo-1} -> new segment -> B_{hi+1})``. This equals what a full DM's first round would
+compute, and it is a lower bound on the candidate's exact DM value (knowing more collisions
+only raises costs), so a candidate that cannot beat the incumbent is dropped without a single
+collision check. Survivors get an exact lazy DM with the incumbent as its cutoff.
+
+Determinism: the kicks, the segment-move order and LKH all draw from ``seed``; with
+``max_kicks`` (and a time limit that is not reached) a run is the same on any machine.
 """
 
 from __future__ import annotations
@@ -33,10 +48,10 @@ import numpy as np
 from planners.bound import goal_distance_matrix
 from planners.instance import Instance
 from planners.ordering import matrix_tour_order
-from planners.search import HOME, SearchGraph, dijkstra_search
+from planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
 from planners.solver import Solution, Solver, SolverOptions
 
-__all__ = ["JointOptimizer", "JointOptions", "OrderTables"]
+__all__ = ["JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
 
 
 @dataclass(frozen=True)
@@ -44,15 +59,16 @@ class JointOptions:
     """Options of :class:`JointOptimizer`.
 
     time_limit : seconds for the whole method, the starting pipeline included.
-    seed : seed of the move order (and of LKH in the starting pipeline).
-    start_method : the paper method whose result is the start (``"dm"`` by default).
+    seed : seed of the kicks, the segment-move order and LKH (the starting pipeline's too).
+    start_method : the paper method whose result is the first start (``"dm"`` by default).
     start_time_limit : time limit of the starting pipeline (s); None: half of ``time_limit``.
     start_max_orders : order limit of the starting pipeline (None: to convergence).
-    window : the largest segment length and relocation distance (positions).
-    max_evaluations : stop after this many candidate orders (None: no limit); with it, a run
-        is deterministic for a seed whatever the machine's speed.
-    matrix_start : also descend from LKH's tour on the cheapest-move matrix
-        (:func:`planners.bound.goal_distance_matrix`), placed by DM, when time is left.
+    matrix_start : also start from LKH's tour on the cheapest-move matrix
+        (:func:`planners.bound.goal_distance_matrix`), placed by DM.
+    segment_evaluations : segment moves screened each time the configuration tours converge,
+        before giving up on improving by segment moves (0: none).
+    window : the largest segment length and relocation distance of a segment move (positions).
+    max_kicks : stop after this many kicks (None: until the time limit).
     """
 
     time_limit: float = 60.0
@@ -60,9 +76,10 @@ class JointOptions:
     start_method: str = "dm"
     start_time_limit: float | None = None
     start_max_orders: int | None = None
-    window: int = 12
-    max_evaluations: int | None = None
     matrix_start: bool = True
+    segment_evaluations: int = 0
+    window: int = 12
+    max_kicks: int | None = None
 
 
 class OrderTables:
@@ -113,6 +130,44 @@ class OrderTables:
         return float(np.min(into + self.backward[hi + 1]))
 
 
+def configuration_tour(
+    graph: SearchGraph, order: Sequence[int], vertices: Sequence[int], *, seed: int = 0, runs: int = 1
+) -> list[int]:
+    """The best order (by LKH) through fixed configurations: goal ``order[s]`` at ``vertices[s]``.
+
+    The tour starts and ends at home; a move's cost is eq. (3), plus a large penalty where the
+    straight move collides (checked through ``graph``, so verdicts are cached and shared with
+    DM). ``runs`` is LKH's number of restarts. Returns a permutation of ``order``.
+    """
+    order = [int(g) for g in order]
+    goals = [HOME, *order]
+    verts = [0, *(int(v) for v in vertices)]
+    q = np.array([graph.vertices(g)[v] for g, v in zip(goals, verts, strict=True)])
+    cost = move_cost(q[:, None, :], q[None, :, :], graph.max_speed)
+    a, b = np.triu_indices(len(goals), 1)
+    hit = graph.check_moves(
+        [(goals[i], verts[i], goals[j], verts[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
+    )
+    # The given order is a collision-free tour of these configurations (of length T); a penalty
+    # above T makes every tour through a colliding move longer, and keeps LKH's integer
+    # scaling fine (costs are scaled by the largest entry).
+    given = [0, *range(1, len(goals)), 0]
+    penalty = 1.01 * float(cost[given[:-1], given[1:]].sum()) + 1e-9
+    cost[a[hit], b[hit]] += penalty
+    cost[b[hit], a[hit]] += penalty
+    tour = matrix_tour_order(cost, seed=seed, runs=runs)  # node k is goals[k]
+    return [order[k] for k in tour]
+
+
+def double_bridge(order: Sequence[int], rng: np.random.Generator) -> list[int]:
+    """The double-bridge kick: cut the order at three random points and swap the middle segments."""
+    order = list(order)
+    if len(order) < 4:
+        return order[::-1]
+    a, b, c = np.sort(rng.choice(np.arange(1, len(order)), size=3, replace=False))
+    return order[:a] + order[b:c] + order[a:b] + order[c:]
+
+
 def _moves(n: int, window: int, rng: np.random.Generator) -> list[tuple[str, int, int, int]]:
     """Every windowed 2-opt and or-opt move on positions 0..n-1, in a seeded random order.
 
@@ -147,8 +202,12 @@ def _apply(order: list[int], move: tuple[str, int, int, int]) -> list[int]:
     return rest[:k] + segment + rest[k:]
 
 
+class _TimeUpError(Exception):
+    """The time limit was reached inside a local search."""
+
+
 class JointOptimizer:
-    """Local search over the whole goal order with DM as the cost (see the module docstring)."""
+    """Iterated local search over order and configurations with DM as the cost (module docstring)."""
 
     def __init__(self, instance: Instance, options: JointOptions | None = None) -> None:
         self.instance = instance
@@ -164,91 +223,124 @@ class JointOptimizer:
             ),
         )
         self.graph = self.solver.graph
+        self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0}
+        self._deadline = np.inf
 
     def exact(self, order: Sequence[int], cutoff: float = np.inf) -> float:
         """Exact DM working time of ``order`` (s), or a value >= ``cutoff`` if it cannot beat it.
 
         inf when the order has no collision-free path.
         """
+        return self._dm(order, cutoff).working_time
+
+    def _dm(self, order: Sequence[int], cutoff: float = np.inf) -> SearchResult:
         g = self.graph
+        self.counts["exact_evaluations"] += 1
         sel = [g.select(i) for i in order]
-        return dijkstra_search(g, list(order), sel, upper_bound=cutoff, cutoff=cutoff).working_time
+        return dijkstra_search(g, list(order), sel, upper_bound=cutoff, cutoff=cutoff)
+
+    def _check_time(self) -> None:
+        if time.perf_counter() > self._deadline:
+            raise _TimeUpError
+
+    def local_search(
+        self, order: list[int], result: SearchResult, rng: np.random.Generator
+    ) -> tuple[list[int], SearchResult]:
+        """Configuration tours, then segment moves, until neither improves (or time is up)."""
+        opts = self.options
+        while True:
+            improved = False
+            while True:  # configuration tours
+                self._check_time()
+                self.counts["configuration_tours"] += 1
+                seed = int(rng.integers(2**31 - 1))
+                candidate = configuration_tour(self.graph, order, result.vertices, seed=seed)
+                found = self._dm(candidate, cutoff=result.working_time - 1e-12)
+                if found.path is None:
+                    break
+                order, result = candidate, found
+            if opts.segment_evaluations > 0:
+                tables = OrderTables(self.graph, order)
+                for n_tried, move in enumerate(_moves(len(order), opts.window, rng)):
+                    if n_tried >= opts.segment_evaluations:
+                        break
+                    self._check_time()
+                    self.counts["segment_evaluations"] += 1
+                    candidate = _apply(order, move)
+                    if tables.screen(candidate) >= result.working_time - 1e-12:
+                        continue
+                    found = self._dm(candidate, cutoff=result.working_time - 1e-12)
+                    if found.path is not None:
+                        order, result, improved = candidate, found, True
+                        break
+                    tables = OrderTables(self.graph, order)  # new collision knowledge
+            if not improved:
+                return order, result
 
     def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
-        """Run the starting pipeline, then the local search; returns the best solution found."""
+        """Run the starting pipeline, then the iterated local search; returns the best solution."""
         say = progress or (lambda msg: None)
         opts = self.options
         clock = time.perf_counter()
+        self._deadline = clock + opts.time_limit
+        rng = np.random.default_rng(opts.seed)
+
+        def stamp() -> str:
+            return f"[{time.perf_counter() - clock:7.1f} s]"
+
         start = self.solver.solve(progress=None)
         if not start.feasible:
             return start
-        starts = [(start.working_time, [int(i) for i in start.order], opts.start_method)]
-        say(f"[{time.perf_counter() - clock:7.1f} s] start ({opts.start_method}): T = {starts[0][0]:.4f} s")
+        g = self.graph
+        start_order = [int(i) for i in start.order]
+        starts = [(opts.start_method, start_order, self._dm(start_order))]
+        say(f"{stamp()} start ({opts.start_method}): T = {start.working_time:.4f} s")
         if opts.matrix_start:
-            other = [int(g) for g in matrix_tour_order(goal_distance_matrix(self.graph), seed=opts.seed)]
-            value = self.exact(other)
-            say(f"[{time.perf_counter() - clock:7.1f} s] start (LKH on the cheapest-move matrix): T = {value:.4f} s")
-            if np.isfinite(value):
-                starts.append((value, other, "matrix_lkh"))
-        rng = np.random.default_rng(opts.seed)
-        evaluations = exact_runs = accepted = 0
+            other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed)]
+            found = self._dm(other)
+            say(f"{stamp()} start (LKH on the cheapest-move matrix): T = {found.working_time:.4f} s")
+            if found.path is not None:
+                starts.append(("matrix_lkh", other, found))
+        start_values = {kind: r.working_time for kind, _, r in starts}
+        best_kind, best_order, best = min(starts, key=lambda s: s[2].working_time)
         interrupted = time_up = False
-
-        def descend(order: list[int], best: float) -> tuple[list[int], float]:
-            """First-improvement local search from ``order`` to a local optimum or the limits."""
-            nonlocal evaluations, exact_runs, accepted, time_up
-            tables = OrderTables(self.graph, order)
-            improved = True
-            while improved:
-                improved = False
-                for move in _moves(len(order), opts.window, rng):
-                    if time.perf_counter() - clock > opts.time_limit:
-                        time_up = True
-                        return order, best
-                    if opts.max_evaluations is not None and evaluations >= opts.max_evaluations:
-                        return order, best
-                    candidate = _apply(order, move)
-                    evaluations += 1
-                    if tables.screen(candidate) >= best - 1e-12:
-                        continue
-                    exact_runs += 1
-                    value = self.exact(candidate, cutoff=best)
-                    if value < best - 1e-12:
-                        order, best, accepted, improved = candidate, value, accepted + 1, True
-                        say(f"[{time.perf_counter() - clock:7.1f} s] {move[0]} move: T = {best:.4f} s")
-                    tables = OrderTables(self.graph, order)  # new collision knowledge or new order
-                    if improved:
-                        break
-            return order, best
-
-        best, order, start_kind = min(starts, key=lambda s: s[0])
+        history = [(round(time.perf_counter() - clock, 3), best.working_time)]
         try:
-            # Each start in turn (the pipeline's first) while time is left; the best local optimum wins.
-            for value, first, kind in starts:
-                if time_up or (opts.max_evaluations is not None and evaluations >= opts.max_evaluations):
-                    break
-                found, t = descend(list(first), value)
-                if t < best - 1e-12:
-                    best, order, start_kind = t, found, kind
+            for kind, order, result in starts:
+                order, result = self.local_search(order, result, rng)
+                say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
+                if result.working_time < best.working_time - 1e-12:
+                    best_kind, best_order, best = kind, order, result
+                    history.append((round(time.perf_counter() - clock, 3), best.working_time))
+            while opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks:
+                self._check_time()
+                self.counts["kicks"] += 1
+                kicked = double_bridge(best_order, rng)
+                result = self._dm(kicked)
+                if result.path is None:
+                    continue
+                order, result = self.local_search(kicked, result, rng)
+                if result.working_time < best.working_time - 1e-12:
+                    best_order, best = order, result
+                    history.append((round(time.perf_counter() - clock, 3), best.working_time))
+                    say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+        except _TimeUpError:
+            time_up = True
         except KeyboardInterrupt:
             interrupted = True
             say("interrupted: keeping the best solution so far")
-        g = self.graph
-        final = dijkstra_search(g, order, [g.select(i) for i in order])
         stats = {
             **start.stats,
             "start_method": opts.start_method,
             "start_working_time_s": start.working_time,
-            "start_used": start_kind,
-            "start_working_times_s": {kind: value for value, _, kind in starts},
-            "evaluations": evaluations,
-            "exact_evaluations": exact_runs,
-            "accepted_moves": accepted,
+            "start_used": best_kind,
+            "start_working_times_s": start_values,
+            **self.counts,
+            "improvements": history,
             "collision_checks": g.checks,
             "interrupted": interrupted or start.stats.get("interrupted", False),
             "time_limit_reached": time_up,
         }
         settings = {"name": "joint", **asdict(opts)}
-        return Solution(
-            self.instance, "joint", order, final.path, final.working_time, time.perf_counter() - clock, settings, stats
-        )
+        calc = time.perf_counter() - clock
+        return Solution(self.instance, "joint", best_order, best.path, best.working_time, calc, settings, stats)

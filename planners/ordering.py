@@ -436,14 +436,14 @@ def connecting_goals(
 # --------------------------------------------------------------------------
 
 
-def _lkh_tour(weights: np.ndarray, seed: int) -> list[int]:
+def _lkh_tour(weights: np.ndarray, seed: int, runs: int = _LKH_RUNS) -> list[int]:
     """Solve a symmetric TSP on an integer weight matrix with LKH (elkai).
 
-    Mirrors ``elkai.DistanceMatrix.solve_tsp`` but also passes LKH's SEED.
+    Mirrors ``elkai.DistanceMatrix.solve_tsp`` but also passes LKH's SEED and RUNS.
     Returns the 0-based tour (each node once, no return to start).
     """
     size = weights.shape[0]
-    params = f"RUNS = {_LKH_RUNS}\nSEED = {seed + 1}\nPROBLEM_FILE = :stdin:\n"
+    params = f"RUNS = {runs}\nSEED = {seed + 1}\nPROBLEM_FILE = :stdin:\n"
     rows = "\n".join(" ".join(map(str, row)) for row in weights.tolist())
     problem = (
         f"TYPE : TSP\nDIMENSION : {size}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
@@ -604,11 +604,12 @@ def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0) -> np.
     return matrix_tour_order(_distance_matrix(np.vstack([h[None], pts])), seed=seed)
 
 
-def matrix_tour_order(dist: np.ndarray, *, seed: int = 0) -> np.ndarray:
+def matrix_tour_order(dist: np.ndarray, *, seed: int = 0, runs: int = _LKH_RUNS) -> np.ndarray:
     """A closed LKH tour over a symmetric ``(N + 1, N + 1)`` cost matrix whose node 0 is home.
 
-    Costs are scaled to integers as :func:`open_path`. Returns the goal order (node ``k`` is
-    goal ``k - 1``), a permutation of ``range(N)``.
+    Costs are scaled to integers as :func:`open_path`; ``runs`` is LKH's RUNS (independent
+    restarts, the best kept). Returns the goal order (node ``k`` is goal ``k - 1``), a
+    permutation of ``range(N)``.
     """
     dist = np.asarray(dist, dtype=float)
     if dist.ndim != 2 or dist.shape[0] != dist.shape[1] or not np.all(np.isfinite(dist)):
@@ -618,7 +619,7 @@ def matrix_tour_order(dist: np.ndarray, *, seed: int = 0) -> np.ndarray:
     dmax = float(dist.max()) if n > 0 else 0.0
     if n <= 2 or not dmax > 0.0:
         return np.arange(n, dtype=np.int64)
-    tour = _lkh_tour(np.rint(dist * (_WEIGHT_UNITS / dmax)).astype(np.int64), seed)
+    tour = _lkh_tour(np.rint(dist * (_WEIGHT_UNITS / dmax)).astype(np.int64), seed, runs)
     k = tour.index(0)
     tour = tour[k + 1 :] + tour[:k]
     return np.asarray([v - 1 for v in tour], dtype=np.int64)

@@ -31,6 +31,7 @@ import numpy as np
 from planners.candidates import CandidateSet
 from planners.cell import Cell
 from planners.collision import CellBoxes, configurations_collide, moves_collide
+from planners.search_kernel import min_plus_backward, min_plus_forward
 
 __all__ = ["HOME", "VIA", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
 
@@ -201,8 +202,9 @@ class SearchGraph:
             st = self.state(ga, gb)[ia, ib]
             todo = np.flatnonzero(st == 0)
             if len(todo):
-                # Each unknown pair once, even if a request repeats it.
-                pairs = np.unique(np.stack([ia[todo], ib[todo]], axis=1), axis=0)
+                pairs = np.stack([ia[todo], ib[todo]], axis=1)
+                if len(todo) > 1:  # each unknown pair once, even if a request repeats it
+                    pairs = np.unique(pairs, axis=0)
                 pending_a.append(self.vertices(ga)[pairs[:, 0]])
                 pending_b.append(self.vertices(gb)[pairs[:, 1]])
                 where.append((r, pairs))
@@ -215,6 +217,24 @@ class SearchGraph:
                 self.state(ga, gb)[pairs[:, 0], pairs[:, 1]] = np.where(hit[lo : lo + len(pairs)], 2, 1)
                 lo += len(pairs)
         return [self.state(ga, gb)[np.atleast_1d(ia), np.atleast_1d(ib)] == 2 for ga, gb, ia, ib in requests]
+
+    def check_moves(self, moves: Sequence[tuple[int, int, int, int]]) -> np.ndarray:
+        """Collision verdicts (True = collides) of single moves ``(goal_a, vertex_a, goal_b, vertex_b)``.
+
+        The same cache as :meth:`check`, for many moves between different goal pairs (a tour
+        through fixed configurations): one scalar lookup per move, one batch for the unknown.
+        """
+        verdict = np.array([self.state(ga, gb)[va, vb] for ga, va, gb, vb in moves], dtype=np.int8)
+        todo = np.flatnonzero(verdict == 0)
+        if len(todo):
+            q_a = np.array([self.vertices(moves[m][0])[moves[m][1]] for m in todo])
+            q_b = np.array([self.vertices(moves[m][2])[moves[m][3]] for m in todo])
+            hit = moves_collide(self.cell, q_a, q_b, boxes=self._boxes)
+            self.checks += len(hit)
+            for m, h in zip(todo.tolist(), hit.tolist(), strict=True):
+                ga, va, gb, vb = moves[m]
+                self.state(ga, gb)[va, vb] = verdict[m] = 2 if h else 1
+        return verdict == 2
 
     def collides(self, goal_a: int, idx_a: np.ndarray, goal_b: int, idx_b: np.ndarray) -> np.ndarray:
         """Collision verdicts of moves ``vertex(goal_a, idx_a[m]) -> vertex(goal_b, idx_b[m])``."""
@@ -325,22 +345,24 @@ def dijkstra_search(
     goals, sel = _stages(order, selections)
     n_stages = len(goals)
     weights, states = [], []
+    full = [np.array_equal(sel[s], np.arange(len(graph.vertices(goals[s])))) for s in range(n_stages)]
     for s in range(n_stages - 1):
-        ix = np.ix_(sel[s], sel[s + 1])
-        w = graph.cost_matrix(goals[s], goals[s + 1])[ix].copy()
-        st = graph.state(goals[s], goals[s + 1])[ix]
-        w[st == 2] = np.inf
+        cost, st = graph.cost_matrix(goals[s], goals[s + 1]), graph.state(goals[s], goals[s + 1])
+        if not (full[s] and full[s + 1]):  # a sub-selection (RS, one branch); all vertices: views
+            ix = np.ix_(sel[s], sel[s + 1])
+            cost, st = cost[ix], st[ix]
+        w = np.where(st == 2, np.inf, cost)
         weights.append(w)
         states.append(st)
     budget = [expand] * (n_stages - 1)
     dist: list[np.ndarray] = [np.zeros(1)] + [np.empty(0)] * (n_stages - 1)
     pred: list[np.ndarray] = [np.zeros(1, dtype=int)] + [np.empty(0, dtype=int)] * (n_stages - 1)
+    back: list[np.ndarray] = [np.empty(0)] * (n_stages - 1) + [np.zeros(1)]
+    stale = n_stages - 2
     dirty = 0
     for rounds in range(1, max_rounds + 1):
         for s in range(dirty, n_stages - 1):
-            total = dist[s][:, None] + weights[s]
-            pred[s + 1] = np.argmin(total, axis=0)
-            dist[s + 1] = total[pred[s + 1], np.arange(total.shape[1])]
+            dist[s + 1], pred[s + 1] = min_plus_forward(dist[s], weights[s])
         if not np.isfinite(dist[-1][0]):
             failed = next((s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()), n_stages - 1)
             return SearchResult(None, None, np.inf, failed_stage=failed, lazy_rounds=rounds)
@@ -356,12 +378,12 @@ def dijkstra_search(
         path_hit = [h[0] for h in graph.check(requests)]
         if not any(path_hit):
             return _finish(graph, goals, [int(sel[s][local[s]]) for s in range(n_stages)], rounds)
-        # Backward costs-to-go, for ranking the edges of the stages that collided.
-        back = [np.empty(0)] * n_stages
-        back[-1] = np.zeros(1)
-        for s in range(n_stages - 2, -1, -1):
-            back[s] = np.min(weights[s] + back[s + 1][None, :], axis=1)
+        # Costs-to-go, for ranking the unchecked edges of the stages that collided. back[s]
+        # depends on the weights of stages s.. only: those above ``stale`` are still current.
         bad_stages = [s for s in range(n_stages - 1) if path_hit[s]]
+        for s in range(stale, min(bad_stages), -1):
+            back[s] = min_plus_backward(weights[s], back[s + 1])
+        stale = max(bad_stages)  # this round changes the weights of the bad stages
         expansion = []
         for s in bad_stages:
             i, j = local[s], local[s + 1]

@@ -1,13 +1,17 @@
-"""Joint optimisation: incremental screening equals a full first DM round, and results verify."""
+"""Joint optimisation: incremental screening equals a full first DM round, configuration tours
+are optimal for their configurations (brute force), and results verify."""
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pytest
 
 from planners.generator import random_instance
-from planners.joint import JointOptimizer, JointOptions, OrderTables, _apply, _moves
+from planners.joint import JointOptimizer, JointOptions, OrderTables, _apply, _moves, configuration_tour, double_bridge
 from planners.peers import solve_robotsp
+from planners.search import HOME, move_cost
 from planners.verify import verify_solution
 
 
@@ -33,9 +37,48 @@ def test_incremental_screen_equals_full_tables_and_bounds_dm(inst):
         assert screened <= opt.exact(candidate) + 1e-12
 
 
+def _tour_time(graph, goals, verts):
+    """Working time of visiting fixed configurations in turn, home to home."""
+    q = np.array([graph.vertices(g)[v] for g, v in zip([HOME, *goals, HOME], [0, *verts, 0], strict=True)])
+    return float(np.sum(move_cost(q[:-1], q[1:], graph.max_speed)))
+
+
+def test_configuration_tour_is_optimal_for_its_configurations_and_lowers_dm(inst):
+    opt = JointOptimizer(inst, JointOptions(start_method="gm"))
+    g = opt.graph
+    order = [int(i) for i in opt.solver.order_for([0, 1, 2, 3, 4])]
+    start = opt._dm(order)
+    vertex_of = dict(zip(order, start.vertices, strict=True))
+    tour = configuration_tour(g, order, start.vertices, seed=3)
+    assert sorted(tour) == sorted(order)
+    # Brute force over every order of the 8 fixed configurations (collision-free moves only).
+    free = ~g.check_moves([(a, vertex_of.get(a, 0), b, vertex_of.get(b, 0)) for a in [HOME, *order] for b in order])
+    assert free.any()
+    best = np.inf
+    for perm in itertools.permutations(order):
+        goals = [HOME, *perm, HOME]
+        verts = [vertex_of.get(x, 0) for x in goals]
+        if g.check_moves([(goals[k], verts[k], goals[k + 1], verts[k + 1]) for k in range(len(goals) - 1)]).any():
+            continue
+        best = min(best, _tour_time(g, list(perm), verts[1:-1]))
+    found = _tour_time(g, tour, [vertex_of[x] for x in tour])
+    assert found == pytest.approx(best, rel=1e-5)
+    assert best <= start.working_time + 1e-9  # the given order is one of the tours
+    # DM over all configurations of the new order is never above the fixed-configuration tour.
+    assert opt.exact(tour) <= found + 1e-9
+
+
+def test_double_bridge_is_a_seeded_permutation():
+    order = list(range(20))
+    a = double_bridge(order, np.random.default_rng(5))
+    assert sorted(a) == order and a != order
+    assert a == double_bridge(order, np.random.default_rng(5))
+
+
 def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     sol = JointOptimizer(
-        inst, JointOptions(start_method="gm", start_max_orders=2, max_evaluations=100, time_limit=120)
+        inst,
+        JointOptions(start_method="gm", start_max_orders=2, max_kicks=4, segment_evaluations=40, time_limit=120),
     ).solve()
     assert sol.feasible
     assert sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
@@ -47,14 +90,16 @@ def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     matrix_order = [int(g) for g in matrix_tour_order(goal_distance_matrix(opt.graph))]
     assert sol.working_time <= opt.exact(matrix_order) + 1e-12
     assert sol.stats["start_used"] in ("gm", "matrix_lkh")
-    assert sol.stats["evaluations"] <= 100
+    assert sol.stats["kicks"] <= 4
+    assert not sol.stats["time_limit_reached"]
     verdict = verify_solution(inst, sol.to_dict())
     assert verdict.valid, verdict.errors
 
 
 def test_joint_is_deterministic_for_a_seed(inst):
-    a = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=2, max_evaluations=60, seed=4)).solve()
-    b = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=2, max_evaluations=60, seed=4)).solve()
+    options = JointOptions(start_method="gm", start_max_orders=2, max_kicks=3, segment_evaluations=20, seed=4)
+    a = JointOptimizer(inst, options).solve()
+    b = JointOptimizer(inst, options).solve()
     assert a.order == b.order and a.working_time == b.working_time
 
 

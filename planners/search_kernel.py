@@ -1,0 +1,51 @@
+"""Numba kernels of the layered-graph recursion (the hot loop of DM, :mod:`planners.search`).
+
+Both are a min-plus product of a vector with a ``(V_a, V_b)`` weight matrix, without the
+``(V_a, V_b)`` temporaries that NumPy's broadcasting would allocate; ``inf`` marks an unusable
+move. Ties go to the lowest index, as ``np.argmin``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["min_plus_backward", "min_plus_forward"]
+
+
+@njit(cache=True)
+def min_plus_forward(dist: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``out[j] = min_i dist[i] + weights[i, j]`` and its argmin ``pred[j]`` (0 where all inf).
+
+    dist: ``(V_a,)`` costs (s); weights: ``(V_a, V_b)`` move times (s). Returns ``(V_b,)`` each.
+    """
+    n_a, n_b = weights.shape
+    out = np.full(n_b, np.inf)
+    pred = np.zeros(n_b, dtype=np.int64)
+    for i in range(n_a):
+        d = dist[i]
+        if d == np.inf:
+            continue
+        row = weights[i]
+        for j in range(n_b):
+            v = d + row[j]
+            if v < out[j]:
+                out[j] = v
+                pred[j] = i
+    return out, pred
+
+
+@njit(cache=True)
+def min_plus_backward(weights: np.ndarray, back: np.ndarray) -> np.ndarray:
+    """``out[i] = min_j weights[i, j] + back[j]``: costs-to-go one stage earlier, ``(V_a,)`` (s)."""
+    n_a, n_b = weights.shape
+    out = np.full(n_a, np.inf)
+    for i in range(n_a):
+        row = weights[i]
+        best = np.inf
+        for j in range(n_b):
+            v = row[j] + back[j]
+            if v < best:
+                best = v
+        out[i] = best
+    return out
