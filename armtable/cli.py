@@ -108,39 +108,33 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-ALL_METHODS = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2", "joint", "robotsp", "gtsp")
-
-
 def _cmd_solve(args: argparse.Namespace) -> int:
     from planners.fileio import write_json
-    from planners.solver import Solver, SolverOptions, stderr_progress
+    from planners.methods import ALL_METHODS, make_options, solve
+    from planners.solver import stderr_progress
 
     if args.method not in ALL_METHODS:
         raise InputError("<command line>", "--method", f"unknown method {args.method!r}; known: {list(ALL_METHODS)}")
     if not args.time_limit > 0:
         raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
+    if args.max_kicks is not None and args.max_kicks < 0:
+        raise InputError("<command line>", "--max-kicks", f"must be >= 0, got {args.max_kicks}")
     instance = resolve_instance(args.instance)
     progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
     if args.method == "joint":
-        from planners.joint import JointOptimizer, JointOptions
-
-        solution = JointOptimizer(instance, JointOptions(time_limit=args.time_limit, seed=args.seed)).solve(progress)
+        options = make_options("joint", time_limit=args.time_limit, seed=args.seed, max_kicks=args.max_kicks)
     elif args.method == "robotsp":
-        from planners.peers import solve_robotsp
-
-        solution = solve_robotsp(instance, seed=args.seed)
+        options = make_options("robotsp", seed=args.seed)
     elif args.method == "gtsp":
-        from planners.gtsp import solve_gtsp
-
         # The routing search runs until its limit (guided local search never stops by itself).
-        solution = solve_gtsp(instance, time_limit=min(args.time_limit, 30.0), seed=args.seed)
+        options = make_options("gtsp", time_limit=min(args.time_limit, 30.0), seed=args.seed)
     else:
-        options = SolverOptions(
-            method=args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
+        options = make_options(
+            args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
             max_orders=args.max_orders,
         )  # fmt: skip
-        solution = Solver(instance, options).solve(progress=progress)
+    solution = solve(instance, args.method, options, progress)
     if not solution.feasible:
         failed = solution.stats.get("failed_moves", {})
         listing = ", ".join(f"{k} ({v}x)" for k, v in failed.items()) or "none recorded"
@@ -253,6 +247,11 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")
     so.add_argument("--one-branch", action="store_true", help="one IK branch per table angle (the paper's setting)")
     so.add_argument("--max-orders", type=int, help="stop after this many goal orders")
+    so.add_argument(
+        "--max-kicks",
+        type=int,
+        help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
+    )
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")

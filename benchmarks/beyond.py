@@ -2,6 +2,8 @@
 
     python benchmarks/beyond.py [--objects obj1 ...] [--random K] [--time-limit 60]
                                 [--out benchmarks/results/beyond.json] [--figure anytime.png]
+                                [--markdown table.md]
+    python benchmarks/beyond.py --report benchmarks/results/beyond.json --markdown table.md
 
 For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
 of ``joint`` (order and configurations together, within ``--time-limit``), of the peers RoboTSP
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.bound import instance_bound
-from planners.fileio import write_json
+from planners.fileio import read_json, write_atomic, write_json
 from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
 from planners.gtsp import solve_gtsp
 from planners.joint import JointOptimizer, JointOptions
@@ -36,7 +38,13 @@ def main() -> int:
     parser.add_argument("--gtsp-limit", type=float, default=20.0)
     parser.add_argument("--out", default="benchmarks/results/beyond.json")
     parser.add_argument("--figure", default=None, help="also draw joint's anytime curves (PNG)")
+    parser.add_argument("--markdown", default=None, help="also write the table as Markdown")
+    parser.add_argument("--report", default=None, metavar="JSON", help="only redraw table and figure from a run's JSON")
     args = parser.parse_args()
+    if args.report:
+        rows = read_json(Path(args.report))["rows"]
+        _outputs(rows, args)
+        return 0
     instances = [paper_instance(n) for n in args.objects]
     rng = np.random.default_rng(2026)
     for k in range(args.random):
@@ -98,14 +106,42 @@ def main() -> int:
             flush=True,
         )
         write_json(Path(args.out), {"time_limit_s": args.time_limit, "rows": rows})  # after every row
+    print(f"wrote {args.out}", file=sys.stderr)
+    _outputs(rows, args)
+    return 0
+
+
+def _outputs(rows: list[dict], args: argparse.Namespace) -> None:
     gains = [r["joint_gain_vs_paper"] for r in rows]
     if gains:
         print(f"joint vs the best paper method: min {100 * min(gains):.1f}%, mean {100 * np.mean(gains):.1f}%")
-    print(f"wrote {args.out}", file=sys.stderr)
+    if args.markdown:
+        write_atomic(Path(args.markdown), markdown_table(rows))
+        print(f"wrote {args.markdown}", file=sys.stderr)
     if args.figure:
         anytime_figure(rows, Path(args.figure))
         print(f"wrote {args.figure}", file=sys.stderr)
-    return 0
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """One line per object: T (s) and calc time (s) of each method, the bound, gaps and joint's gain."""
+    lines = [
+        "| object | N | paper best: T (calc) | joint: T (calc) | robotsp: T (calc) | gtsp: T (calc) | bound |"
+        " gap paper / joint / robotsp / gtsp | joint vs paper |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        p = r["paper"][r["paper_best_method"]]
+        cells = [f"{r[m]['T']:.3f} ({r[m]['calc_s']:.0f} s)" for m in ("joint", "robotsp", "gtsp")]
+        gaps = " / ".join(f"{100 * r['gaps'][m]:.0f}%" for m in ("paper", "joint", "robotsp", "gtsp"))
+        lines.append(
+            f"| {r['object']} | {r['n_goals']} | {p['T']:.3f} ({p['calc_s']:.0f} s, {r['paper_best_method']}) |"
+            f" {' | '.join(cells)} | {r['bound']:.3f} | {gaps} | {-100 * r['joint_gain_vs_paper']:+.1f}% |"
+        )
+    gains = np.array([r["joint_gain_vs_paper"] for r in rows])
+    lines += ["", f"joint against the best paper method: {-100 * gains.max():+.1f}% to {-100 * gains.min():+.1f}%"
+              f" (mean {-100 * gains.mean():+.1f}%) over {len(rows)} objects.", ""]  # fmt: skip
+    return "\n".join(lines)
 
 
 def anytime_figure(rows: list[dict], out: Path) -> None:

@@ -33,10 +33,11 @@ class RunSpec:
     def is_agent(self) -> bool:
         return "agent" in self.settings
 
-    def solver_options(self):  # -> planners.solver.SolverOptions
-        from planners.solver import SolverOptions
+    def method_options(self):  # -> the method's options object (planners.methods.make_options)
+        from planners.methods import make_options
 
-        return SolverOptions(seed=self.seed, **self.settings)
+        options = {k: v for k, v in self.settings.items() if k != "method"}
+        return make_options(self.settings["method"], seed=self.seed, **options)
 
 
 def settings_json(settings: dict[str, Any]) -> str:

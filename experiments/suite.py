@@ -17,6 +17,8 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         time_limit: 30             # any field of planners.solver.SolverOptions but method, seed
         one_branch: true
         max_orders: 10
+      - method: joint              # joint (planners.joint.JointOptions fields), robotsp (none
+        max_kicks: 50              #   but the seed) or gtsp (planners.methods.GtspOptions)
       - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
         label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
         placement: dm              #   clustered_lkh, matrix_lkh; optional: placement (a method of
@@ -25,7 +27,7 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         improve: 2opt              #   (2opt: 2-opt on the cheapest-move matrix before placement)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
-SolverOptions field whose value differs from the SolverOptions default.
+option field whose value differs from its default (:func:`planners.methods.method_fields`).
 
 ``random`` makes one instance per (goals, seed) pair with
 :func:`planners.generator.random_instance`, named ``random_n<N>_s<seed>``. Every problem is a
@@ -261,18 +263,22 @@ def _parse_agent(a: Fields) -> MethodSpec:
 
 
 def _parse_method(item: Any, source: str, where: str, time_limit: float) -> MethodSpec:
-    from planners.solver import METHODS, SolverOptions
+    from planners.methods import ALL_METHODS, make_options, method_fields
 
     if isinstance(item, str):
         item = {"method": item}
     if isinstance(item, dict) and "agent" in item:
         return _parse_agent(Fields(item, source, where, _AGENT))
-    m = Fields(item, source, where, ("method", "label", *solver_fields()))
+    method = item.get("method") if isinstance(item, dict) else None
+    fields = method_fields(method) if method in ALL_METHODS else solver_fields()
+    m = Fields(item, source, where, ("method", "label", *fields))
     method = m.string("method")
-    if method not in METHODS:
-        raise m.error("method", f"unknown method {method!r}; known: {', '.join(METHODS)} (or an agent entry)")
-    options: dict[str, Any] = {"time_limit": m.number("time_limit", time_limit)}
-    for name, f in solver_fields().items():
+    if method not in ALL_METHODS:
+        raise m.error("method", f"unknown method {method!r}; known: {', '.join(ALL_METHODS)} (or an agent entry)")
+    options: dict[str, Any] = {}
+    if "time_limit" in fields:  # robotsp has none: one LKH tour and one DM
+        options["time_limit"] = m.number("time_limit", time_limit)
+    for name, f in fields.items():
         if name == "time_limit" or name not in m.data:
             continue
         kind = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
@@ -280,21 +286,23 @@ def _parse_method(item: Any, source: str, where: str, time_limit: float) -> Meth
             value = m.boolean(name, f.default)
         elif kind.startswith("int"):
             value = m.integer(name, None, minimum=_MINIMUM.get(name, 0))
-        elif kind == "float":
+        elif kind.startswith("float"):
             value = m.real(name)
+        elif kind == "str":
+            value = m.string(name)
         else:
             raise m.error(name, f"options of type {kind} cannot be set from a suite")
         if value != f.default:
             options[name] = value
     try:
-        SolverOptions(method=method, **options)
+        make_options(method, **options)
     except ValueError as e:  # the options' own checks
         raise InputError(source, where, str(e)) from None
     return MethodSpec(label=m.string("label", method), method=method, options=options)
 
 
-def solver_fields() -> dict[str, dataclasses.Field]:
-    """The SolverOptions fields a method entry may set: all but ``method`` and ``seed``."""
-    from planners.solver import SolverOptions
+def solver_fields(method: str = "gm") -> dict[str, dataclasses.Field]:
+    """The option fields a method entry may set (all but ``method`` and ``seed``); Table II by default."""
+    from planners.methods import method_fields
 
-    return {f.name: f for f in dataclasses.fields(SolverOptions) if f.name not in ("method", "seed")}
+    return method_fields(method)

@@ -150,7 +150,7 @@ def _execute_agent(spec: RunSpec) -> RunResult:
 
 def execute_run(spec: RunSpec, threads: int | None = None) -> RunResult:
     """Run ``spec``: build its instance, solve it, verify the solution; see the module docstring."""
-    from planners.solver import Solver
+    from planners.methods import solve
 
     set_threads(threads)
     if spec.is_agent:
@@ -159,11 +159,11 @@ def execute_run(spec: RunSpec, threads: int | None = None) -> RunResult:
         warm_up()
         instance = _instance(spec.instance)
         start = time.perf_counter()
-        solver = Solver(instance, spec.solver_options())
-        setup = time.perf_counter() - start
-        solution = solver.solve()
+        solution = solve(instance, spec.settings["method"], spec.method_options())
         if solution.stats.get("interrupted"):
             raise KeyboardInterrupt
+        # Setup: what the method did before its own clock started (Table II: the candidate set).
+        setup = max(0.0, time.perf_counter() - start - solution.calc_time)
         times = {"setup_time_s": setup, "search_time_s": solution.calc_time}
         data = _as_json(solution.to_dict()) if solution.feasible else None  # verify exactly what gets written
         return record_solution(spec, instance, data, _as_json(solution.stats), times)

@@ -49,7 +49,7 @@ from planners.bound import goal_distance_matrix
 from planners.instance import Instance
 from planners.ordering import matrix_tour_order
 from planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
-from planners.solver import Solution, Solver, SolverOptions
+from planners.solver import METHODS, Solution, Solver, SolverOptions
 
 __all__ = ["JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
 
@@ -80,6 +80,18 @@ class JointOptions:
     segment_evaluations: int = 0
     window: int = 12
     max_kicks: int | None = None
+
+    def __post_init__(self) -> None:
+        if not self.time_limit > 0:
+            raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
+        if self.start_method not in METHODS:
+            raise ValueError(f"start_method must be one of {list(METHODS)}, got {self.start_method!r}")
+        for name in ("segment_evaluations", "max_kicks", "start_max_orders"):
+            value = getattr(self, name)
+            if value is not None and value < 0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if self.window < 2:
+            raise ValueError(f"window must be >= 2 positions, got {self.window}")
 
 
 class OrderTables:
@@ -293,19 +305,25 @@ class JointOptimizer:
             return start
         g = self.graph
         start_order = [int(i) for i in start.order]
-        starts = [(opts.start_method, start_order, self._dm(start_order))]
+        best_kind, best_order, best = opts.start_method, start_order, self._dm(start_order)
+        starts = [(best_kind, best_order, best)]
+        start_values = {best_kind: best.working_time}
         say(f"{stamp()} start ({opts.start_method}): T = {start.working_time:.4f} s")
-        if opts.matrix_start:
-            other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed)]
-            found = self._dm(other)
-            say(f"{stamp()} start (LKH on the cheapest-move matrix): T = {found.working_time:.4f} s")
-            if found.path is not None:
-                starts.append(("matrix_lkh", other, found))
-        start_values = {kind: r.working_time for kind, _, r in starts}
-        best_kind, best_order, best = min(starts, key=lambda s: s[2].working_time)
         interrupted = time_up = False
         history = [(round(time.perf_counter() - clock, 3), best.working_time)]
         try:
+            if start.stats.get("interrupted"):
+                raise KeyboardInterrupt  # Ctrl-C reached the starting pipeline: stop with its result
+            if opts.matrix_start:
+                other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed)]
+                found = self._dm(other)
+                start_values["matrix_lkh"] = found.working_time
+                say(f"{stamp()} start (LKH on the cheapest-move matrix): T = {found.working_time:.4f} s")
+                if found.path is not None:
+                    starts.append(("matrix_lkh", other, found))
+                    if found.working_time < best.working_time - 1e-12:
+                        best_kind, best_order, best = "matrix_lkh", other, found
+                        history.append((round(time.perf_counter() - clock, 3), best.working_time))
             for kind, order, result in starts:
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")

@@ -19,7 +19,7 @@ def solved():
     settings = {"method": "gm", "time_limit": 60.0, "one_branch": False, "max_orders": 2}
     spec = RunSpec(make_run_id(ref, settings, 0), ref, "gm", settings, 0)
     instance = ref.build()
-    solution = Solver(instance, spec.solver_options()).solve()
+    solution = Solver(instance, spec.method_options()).solve()
     return spec, instance, solution
 
 

@@ -104,6 +104,26 @@ methods:
     assert "nn_dm" in (tmp_path / "out" / "report.md").read_text()
 
 
+def test_joint_and_peer_entries_run_beside_the_paper_methods_and_verify(tmp_path):
+    suite = tmp_path / "beyond.yaml"
+    suite.write_text("""\
+time_limit: 120
+instances: [{random: {goals: 6, seeds: 4}}]
+methods:
+  - dm
+  - {method: joint, max_kicks: 2}
+  - robotsp
+  - {method: gtsp, time_limit: 2, solution_limit: 20}
+""")  # fmt: skip
+    Runner(str(suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
+    rows = {r.method: r for r in read_results(tmp_path / "out" / "results.csv")}
+    assert rows.keys() == {"dm", "joint", "robotsp", "gtsp"} and all(r.valid for r in rows.values())
+    # joint starts from the dm pipeline's result (same seed) and only accepts improvements.
+    assert rows["joint"].working_time_s <= rows["dm"].working_time_s + 1e-9
+    assert rows["joint"].settings == {"method": "joint", "time_limit": 120.0, "max_kicks": 2}
+    assert "time_limit" not in rows["robotsp"].settings  # one tour and one DM: no limit to set
+
+
 def test_a_missing_agent_checkpoint_fails_before_any_run(tmp_path):
     suite = tmp_path / "agents.yaml"
     suite.write_text("instances: [obj1]\nmethods:\n  - gm\n  - {agent: checkpoints/ppo.zip, label: ppo}\n")

@@ -28,6 +28,8 @@ def test_builtin_suites_load():
     assert any(m.agent for m in learning.methods) and any(m.method for m in learning.methods)
     # Held out: no instance seed is a training pool seed (agents/checkpoints/README.md).
     assert not {i.seed for i in learning.instances} & {7000, 7001, 7100, 7101}
+    beyond = load_suite("beyond")
+    assert {m.method for m in beyond.methods} == {"dm", "rs_dm1", "joint", "robotsp", "gtsp"}
 
 
 def test_a_user_suite_with_every_kind_of_entry(tmp_path, obj1):
@@ -116,6 +118,18 @@ def test_an_unknown_suite_name_is_an_input_error():
     with pytest.raises(InputError, match=r"not a built-in suite .*paper") as info:
         load_suite("no-such-suite")
     assert info.value.field == "SUITE"
+
+
+def test_joint_and_peer_options_are_checked_by_their_own_fields(tmp_path):
+    suite = _load(tmp_path, "instances: [obj1]\nmethods: [{method: joint, max_kicks: 5, window: 8}, robotsp]\n")
+    assert suite.methods[0].settings() == {"method": "joint", "time_limit": 1200.0, "max_kicks": 5, "window": 8}
+    assert suite.methods[1].settings() == {"method": "robotsp"}
+    with pytest.raises(InputError, match=r"methods\[0\]\.max_orders: unknown field"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [{method: joint, max_orders: 3}]\n")  # a Table II field
+    with pytest.raises(InputError, match=r"methods\[0\].*window must be >= 2"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [{method: joint, window: 1}]\n")
+    with pytest.raises(InputError, match=r"methods\[0\]\.method: unknown method 'jiont'"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [jiont]\n")
 
 
 def test_every_solver_option_but_method_and_seed_can_be_set(tmp_path):

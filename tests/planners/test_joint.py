@@ -107,3 +107,42 @@ def test_robotsp_peer_verifies(inst):
     sol = solve_robotsp(inst)
     assert sol.feasible
     assert verify_solution(inst, sol.to_dict()).valid
+
+
+def test_cli_joint_is_reproducible_with_max_kicks(inst, tmp_path):
+    import json
+
+    from armtable.cli import main
+    from planners.instance import save_instance
+
+    path = save_instance(inst, tmp_path / "eight.json")
+    runs = []
+    for k in range(2):
+        out = tmp_path / f"joint{k}.json"
+        args = ["solve", str(path), "--method", "joint", "--max-kicks", "2", "--seed", "3", "--quiet", "--no-bound"]
+        assert main([*args, "--out", str(out)]) == 0
+        assert main(["verify", str(path), str(out)]) == 0
+        runs.append(json.loads(out.read_text()))
+    assert runs[0]["order"] == runs[1]["order"] and runs[0]["working_time_s"] == runs[1]["working_time_s"]
+    assert runs[0]["stats"]["kicks"] == 2
+    bad = ["solve", str(path), "--method", "joint", "--max-kicks", "-1", "--out", str(tmp_path / "x.json")]
+    assert main(bad) == 2
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_ctrl_c_keeps_the_best_so_far(inst, monkeypatch):
+    import planners.joint as joint
+
+    real, calls = joint.configuration_tour, []
+
+    def interrupt_on_third(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(joint, "configuration_tour", interrupt_on_third)
+    sol = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=2, max_kicks=50)).solve()
+    assert sol.stats["interrupted"] and len(calls) == 3
+    assert sol.feasible and sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
+    assert verify_solution(inst, sol.to_dict()).valid

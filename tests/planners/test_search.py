@@ -118,3 +118,37 @@ def test_verdict_cache_checks_each_move_once(small):
     again = dijkstra_search(graph, order, sel)
     assert graph.checks == checks, "a repeated search needs no new collision checks"
     assert np.isfinite(again.working_time)
+
+
+def test_min_plus_kernels_equal_numpy():
+    from planners.search_kernel import min_plus_backward, min_plus_forward
+
+    rng = np.random.default_rng(0)
+    w = rng.random((37, 53))
+    w[rng.random(w.shape) < 0.3] = np.inf
+    w[:, 5] = np.inf  # a vertex no move reaches
+    dist = rng.random(37)
+    dist[[2, 9]] = np.inf
+    out, pred = min_plus_forward(dist, w)
+    total = dist[:, None] + w
+    np.testing.assert_array_equal(out, total.min(axis=0))
+    reachable = np.isfinite(out)
+    np.testing.assert_array_equal(pred[reachable], np.argmin(total, axis=0)[reachable])
+    back = rng.random(53)
+    np.testing.assert_array_equal(min_plus_backward(w, back), (w + back[None, :]).min(axis=1))
+
+
+def test_check_moves_agrees_with_check_and_caches(small):
+    g = make_graph(small, 30)
+    rng = np.random.default_rng(1)
+    moves = []
+    for _ in range(400):
+        a, b = (int(x) for x in rng.choice(np.arange(-1, small.n_goals), size=2, replace=False))
+        moves.append((a, int(rng.integers(len(g.vertices(a)))), b, int(rng.integers(len(g.vertices(b))))))
+    hit = g.check_moves(moves)
+    assert 0 < hit.sum() < len(hit)  # both verdicts occur
+    fresh = make_graph(small, 30)  # verdicts by the batched path, on a cold cache
+    assert list(hit) == [fresh.collides(a, np.array([va]), b, np.array([vb]))[0] for a, va, b, vb in moves]
+    checks = g.checks
+    cached = [g.collides(a, np.array([va]), b, np.array([vb]))[0] for a, va, b, vb in moves]
+    assert list(hit) == cached and g.checks == checks  # stored in the right cells, none checked again
