@@ -9,6 +9,14 @@ on the matrix ``m`` over home + goals, and that is >= the Held-Karp bound (the b
 The bound holds for every goal order and every choice of configurations within the same
 discretisation (the candidate set: table angles x IK branches), so also for the subsets that the
 single-branch and rough-to-smooth methods search.
+
+It is weak (plans are 130 to 210 % above it on the paper's objects): each matrix entry picks its
+own configurations at both ends, so the two moves at a goal may use different table angles and
+branches, while a plan uses one configuration per goal. Penalties per configuration instead of
+per goal (``c(u, v) + pi_u + pi_v``, minus twice each goal's largest penalty) do not help. For
+fixed largest penalties, the matrix grows with every penalty, so the best choice puts every
+configuration of a goal at that largest value. That is this bound again. Closing the gap needs
+the one-configuration-per-goal constraint inside the relaxation (a generalised-TSP bound).
 """
 
 from __future__ import annotations
