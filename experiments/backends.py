@@ -91,15 +91,15 @@ class LocalBackend:
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Stop a pool now, runs in progress included."""
-    if hasattr(pool, "terminate_workers"):  # Python >= 3.14
-        pool.terminate_workers()
-        return
+    """Stop a pool now, runs in progress included, and wait until its processes are gone."""
     processes = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for p in processes:
-        if p.is_alive():
-            p.terminate()
+    if hasattr(pool, "terminate_workers"):  # Python >= 3.14 (it signals the workers, but does not wait)
+        pool.terminate_workers()
+    else:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            if p.is_alive():
+                p.terminate()
     for p in processes:
         p.join(timeout=10)
 

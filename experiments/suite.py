@@ -45,7 +45,7 @@ from typing import Any
 from experiments.fields import Fields
 from planners.fileio import InputError
 
-__all__ = ["BUILTIN_SUITES", "InstanceRef", "MethodSpec", "Suite", "load_suite", "parse_suite", "solver_fields"]
+__all__ = ["BUILTIN_SUITES", "InstanceRef", "MethodSpec", "Suite", "load_suite", "parse_suite"]
 
 #: Folder of the suites shipped with the package.
 BUILTIN_SUITES = Path(__file__).with_name("suites")
@@ -270,7 +270,7 @@ def _parse_method(item: Any, source: str, where: str, time_limit: float) -> Meth
     if isinstance(item, dict) and "agent" in item:
         return _parse_agent(Fields(item, source, where, _AGENT))
     method = item.get("method") if isinstance(item, dict) else None
-    fields = method_fields(method) if method in ALL_METHODS else solver_fields()
+    fields = method_fields(method if method in ALL_METHODS else "gm")  # an unknown method: reported below
     m = Fields(item, source, where, ("method", "label", *fields))
     method = m.string("method")
     if method not in ALL_METHODS:
@@ -299,10 +299,3 @@ def _parse_method(item: Any, source: str, where: str, time_limit: float) -> Meth
     except ValueError as e:  # the options' own checks
         raise InputError(source, where, str(e)) from None
     return MethodSpec(label=m.string("label", method), method=method, options=options)
-
-
-def solver_fields(method: str = "gm") -> dict[str, dataclasses.Field]:
-    """The option fields a method entry may set (all but ``method`` and ``seed``); Table II by default."""
-    from planners.methods import method_fields
-
-    return method_fields(method)

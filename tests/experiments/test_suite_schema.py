@@ -133,9 +133,9 @@ def test_joint_and_peer_options_are_checked_by_their_own_fields(tmp_path):
 
 
 def test_every_solver_option_but_method_and_seed_can_be_set(tmp_path):
-    from experiments.suite import solver_fields
+    from planners.methods import method_fields
 
-    names = set(solver_fields())
+    names = set(method_fields("gm"))
     assert {"time_limit", "one_branch", "max_orders"} <= names and not {"method", "seed"} & names
     suite = _load(tmp_path, "instances: [obj1]\nmethods: [{method: gm, one_branch: false, max_orders: 4}]\n")
     assert suite.methods[0].settings() == {"method": "gm", "time_limit": 1200.0, "max_orders": 4}  # defaults left out
