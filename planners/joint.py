@@ -267,6 +267,8 @@ class JointOptimizer:
                 self.counts["configuration_tours"] += 1
                 seed = int(rng.integers(2**31 - 1))
                 candidate = configuration_tour(self.graph, order, result.vertices, seed=seed)
+                if candidate == order:
+                    break  # result is already DM's optimum for this order
                 found = self._dm(candidate, cutoff=result.working_time - 1e-12)
                 if found.path is None:
                     break

@@ -130,3 +130,15 @@ def test_removed_collisions_infeasible_and_deterministic():
 def test_bad_arguments(small, kwargs):
     with pytest.raises(ValueError):
         solve_gtsp(small, **kwargs)
+
+
+def test_gtsp_options_mirror_the_solver_keywords():
+    """planners.methods.GtspOptions restates solve_gtsp's keywords: the same names and defaults."""
+    import dataclasses
+    import inspect
+
+    from planners.gtsp import solve_gtsp
+    from planners.methods import GtspOptions
+
+    keywords = {k: p.default for k, p in inspect.signature(solve_gtsp).parameters.items() if p.kind is p.KEYWORD_ONLY}
+    assert {f.name: f.default for f in dataclasses.fields(GtspOptions)} == keywords
