@@ -1,15 +1,15 @@
 """Learning agents for goal ordering and table angles, their training and one evaluation.
 
-- :mod:`agents.features` - what the pointer model sees: node features, the move-time matrix;
-- :mod:`agents.attention` - the attention model of Kool et al. (ICLR 2019): a transformer
+- :mod:`armtable.agents.features` - what the pointer model sees: node features, the move-time matrix;
+- :mod:`armtable.agents.attention` - the attention model of Kool et al. (ICLR 2019): a transformer
   encoder over home and the goals, a pointer decoder over the unvisited goals, any N;
-- :mod:`agents.reinforce` - its training: imitation of LKH on the move-time matrix, then
+- :mod:`armtable.agents.reinforce` - its training: imitation of LKH on the move-time matrix, then
   REINFORCE (leave-one-out or greedy-rollout baseline), resumable run directories;
-- :mod:`agents.ppo` - sb3-contrib's MaskablePPO on ``GoalOrdering-v0`` and ``TableAngle-v0``;
-- :mod:`agents.policies` - agents and baseline orders behind one ``plan(instance)`` interface;
-- :mod:`agents.evaluate` - orders placed by a planner method, verified, written with a CSV;
+- :mod:`armtable.agents.ppo` - sb3-contrib's MaskablePPO on ``GoalOrdering-v0`` and ``TableAngle-v0``;
+- :mod:`armtable.agents.policies` - agents and baseline orders behind one ``plan(instance)`` interface;
+- :mod:`armtable.agents.evaluate` - orders placed by a planner method, verified, written with a CSV;
   used by ``armtable evaluate`` and by the experiments runner's ``agent:`` entries;
-- :mod:`agents.cli` - ``armtable train`` and ``armtable evaluate``.
+- :mod:`armtable.cli.learn` - ``armtable train`` and ``armtable evaluate``.
 
 Shipped checkpoints are in ``agents/checkpoints/`` (its README gives the command that
 reproduces each). Dependencies: agents -> envs -> planners; nothing here imports experiments.

@@ -1,6 +1,6 @@
 """The attention model of Kool et al. (ICLR 2019) for goal ordering, for any number of goals.
 
-A transformer encoder embeds the nodes (home and the N goals, :mod:`agents.features`); a pointer
+A transformer encoder embeds the nodes (home and the N goals, :mod:`armtable.agents.features`); a pointer
 decoder then builds the order one goal at a time. At step t its context is the mean node
 embedding, the embedding of the current node and that of home; a multi-head glimpse over the
 node embeddings refines it, and single-head compatibilities, clipped by ``C tanh(.)``, give the
@@ -21,7 +21,8 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
-from agents.features import N_FEATURES, Batch
+from armtable.agents.batch import Batch
+from armtable.agents.features import N_FEATURES
 
 __all__ = ["AttentionConfig", "AttentionModel", "Decoded"]
 

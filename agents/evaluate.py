@@ -1,11 +1,11 @@
 """One evaluation for agents and baselines, used by ``armtable evaluate`` and the experiments runner.
 
-:func:`solve_with` turns a :class:`agents.policies.Planner`'s plan of one instance into a
-:class:`planners.solver.Solution`: the order is placed by a planner method (``gm``: the greedy
-search; ``dm``: the exact one; ``rs_dm1``...: Table II, :meth:`planners.solver.Solver.solve_order`,
+:func:`solve_with` turns a :class:`armtable.agents.planner.Planner`'s plan of one instance into a
+:class:`armtable.planners.solution.Solution`: the order is placed by a planner method (``gm``: the greedy
+search; ``dm``: the exact one; ``rs_dm1``...: Table II, :meth:`armtable.planners.methods.paper.Solver.solve_order`,
 via points included) unless the agent placed the goals itself (``placement="agent"``).
 :func:`evaluate` runs every (planner, decode, placement) on every instance, verifies each
-solution (:func:`planners.verify.verify_solution`, python-fcl collisions), writes it as JSON
+solution (:func:`armtable.planners.verify.verify_solution`, python-fcl collisions), writes it as JSON
 under ``solutions/`` beside the CSV and appends a row to the CSV, rewritten atomically after
 every row, so a Ctrl-C keeps what is done.
 """
@@ -22,14 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.features import instance_tensors
-from agents.policies import Planner
-from planners.bound import gap_stats, instance_bound, tour_length
-from planners.fileio import write_atomic, write_json
-from planners.instance import Instance
-from planners.ordering import two_opt_matrix
-from planners.solver import METHODS, Solution, Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.agents.features import instance_tensors
+from armtable.agents.planner import Planner
+from armtable.planners.bound import gap_stats, instance_bound, tour_length
+from armtable.planners.fileio import write_atomic, write_json
+from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.ordering import two_opt_matrix
+from armtable.planners.problem.instance import Instance
+from armtable.planners.solution import Solution
+from armtable.planners.verify import verify_solution
 
 __all__ = [
     "AGENT_PLACEMENT",
@@ -63,16 +64,17 @@ def place(instance: Instance, order: Sequence[int], method: str) -> tuple[Soluti
     took = time.perf_counter() - start
     settings = {**solver.method.to_dict(), **asdict(solver.options)}
     stats = {"collision_checks": solver.graph.checks}
-    solution = Solution(instance, method, list(order), result.path, result.working_time if result.path is not None
-                        else float("inf"), took, settings, stats, result.stages)  # fmt: skip
+    solution = Solution(instance=instance, method=method, order=list(order), path=result.path,
+                        working_time=result.working_time if result.path is not None else float("inf"),
+                        calc_time=took, settings=settings, stats=stats, stages=result.stages)  # fmt: skip
     return solution, took
 
 
 def improve_order(instance: Instance, order: list[int], improve: str | None) -> tuple[list[int], dict[str, float]]:
     """``order`` after the local search ``improve`` (None: unchanged) and what it did.
 
-    ``"2opt"``: best-improvement 2-opt (:func:`planners.ordering.two_opt_matrix`) on the
-    cheapest-move matrix of :mod:`agents.features`, the matrix the pointer model learns on.
+    ``"2opt"``: best-improvement 2-opt (:func:`armtable.planners.ordering.two_opt_matrix`) on the
+    cheapest-move matrix of :mod:`armtable.agents.features`, the matrix the pointer model learns on.
     """
     if improve is None:
         return order, {}
@@ -126,11 +128,12 @@ def solve_with(
     settings = {**planner.describe(), "decode": decode, "samples": samples if decode == "sample" else 1,
                 "placement": placement, "improve": improve, "seed": seed}  # fmt: skip
     if plan.path is not None:
-        from planners.verify import path_working_time
+        from armtable.planners.verify import path_working_time
 
         t = path_working_time(instance, plan.path)
         stats = {**plan.stats, "plan_time_s": plan_time, "placement_time_s": 0.0}
-        return Solution(instance, method, plan.order, plan.path, t, plan_time, settings, stats)
+        return Solution(instance=instance, method=method, order=plan.order, path=plan.path, working_time=t,
+                        calc_time=plan_time, settings=settings, stats=stats)  # fmt: skip
     solution, took = place(instance, plan.order, placement)
     solution.method, solution.settings = method, {**settings, "placement_settings": solution.settings}
     solution.stats = {**plan.stats, **solution.stats, "plan_time_s": plan_time, "placement_time_s": took}
@@ -191,7 +194,7 @@ def evaluate(
 ) -> list[EvalRow]:
     """Every planner x decode x placement on every instance (see the module docstring).
 
-    With ``bound``, each instance's lower bound (:func:`planners.bound.instance_bound`) is
+    With ``bound``, each instance's lower bound (:func:`armtable.planners.bound.instance_bound`) is
     computed once and every row and solution file reports its gap to it.
 
     Planners that place the goals themselves run once per decode with placement ``"agent"``

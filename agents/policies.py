@@ -1,132 +1,46 @@
-"""Trained agents and classical baselines behind one interface: an instance in, a plan out.
+"""Trained agents behind the one interface (:mod:`armtable.agents.planner`), and how to load them.
 
-Every :class:`Planner` here answers :meth:`Planner.plan` with a :class:`Plan`: the goal order and,
+Every :class:`~armtable.agents.planner.Planner` answers :meth:`Planner.plan` with a :class:`Plan`: the goal order and,
 where the agent also chose the configurations, the path. Orders without a path are placed by
-:func:`agents.evaluate.place` with a planner method (``gm``, ``dm``, ``rs_dm1``, ...). Kinds:
+:func:`armtable.agents.evaluate.place` with a planner method (``gm``, ``dm``, ``rs_dm1``, ...). Kinds:
 
-- :class:`PointerAgent` - the attention model (:mod:`agents.attention`): ``greedy`` decoding, or
+- :class:`PointerAgent` - the attention model (:mod:`armtable.agents.attention`): ``greedy`` decoding, or
   ``sample`` decoding of ``samples`` orders, the one shortest on the move-time matrix kept;
 - :class:`PPOOrderingAgent` - MaskablePPO on ``GoalOrdering-v0``: the policy's actions, with the
   env's action masks; ``sample`` draws ``samples`` episodes and keeps the shortest;
 - :class:`PPOTableAngleAgent` - MaskablePPO on ``TableAngle-v0``: the paper's first order, the
   policy's table angles and IK branches (its own path: no placement);
-- :class:`NearestNeighbourOrder` - the Euclidean nearest-neighbour order from home (a baseline);
-- :class:`ClusteredOrder` - the paper's first order: face clusters by 2-opt, LKH inside (a baseline);
-- :class:`MatrixLKHOrder` - LKH on the move-time matrix the pointer model is trained on (a baseline).
 
-:func:`load_agent` reads a run directory or a checkpoint file of ``armtable train``.
+The classical baselines are in :mod:`armtable.agents.baselines` (no torch). :func:`load_agent`
+reads a run directory or a checkpoint file of ``armtable train``; :func:`resolve_planner` takes a
+baseline name too.
 """
 
 from __future__ import annotations
 
-import abc
 import json
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from agents.features import collate, instance_tensors
-from planners.instance import Instance
-from planners.ordering import nearest_neighbour_order
-from planners.solver import Solver, SolverOptions, home_position_in_object
+from armtable.agents.baselines import BASELINES
+from armtable.agents.batch import collate
+from armtable.agents.features import instance_tensors
+from armtable.agents.planner import DECODES, Plan, Planner, check_decode
+from armtable.planners.problem.instance import Instance
 
-__all__ = [
-    "BASELINES",
-    "DECODES",
-    "REPOSITORY_ROOT",
-    "ClusteredOrder",
-    "MatrixLKHOrder",
-    "NearestNeighbourOrder",
-    "PPOOrderingAgent",
-    "PPOTableAngleAgent",
-    "Plan",
-    "Planner",
-    "PointerAgent",
-    "load_agent",
-    "resolve_planner",
-]
-
-#: Decoding modes of the agents: the policy's most likely action, or the best of several samples.
-DECODES = ("greedy", "sample")
-
-
-@dataclass
-class Plan:
-    """An agent's answer: ``order`` (N goal indices); ``path`` ``(N + 2, 7)`` (rad) if it placed the goals too."""
-
-    order: list[int]
-    path: np.ndarray | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
-
-
-class Planner(abc.ABC):
-    """Something that plans an instance (see the module docstring)."""
-
-    #: Short name used in tables and file names.
-    name: str = "planner"
-    #: True if :meth:`plan` returns the path too (no placement by a planner method).
-    places: bool = False
-    #: The decodings that mean something for this planner (baselines are deterministic).
-    decodes: tuple[str, ...] = ("greedy",)
-
-    @abc.abstractmethod
-    def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        """Plan ``instance``; ``decode`` in :data:`DECODES`, ``samples`` for ``"sample"``, ``seed`` for its draws."""
-
-    def describe(self) -> dict[str, Any]:
-        """What the results record about this planner."""
-        return {"planner": self.name}
-
-
-def _check_decode(decode: str, samples: int) -> None:
-    if decode not in DECODES:
-        raise ValueError(f"decode must be one of {DECODES}, got {decode!r}")
-    if samples < 1:
-        raise ValueError(f"samples must be >= 1, got {samples}")
-
-
-class NearestNeighbourOrder(Planner):
-    """Baseline: from home, always the nearest unvisited goal (Euclidean, workpiece frame)."""
-
-    name = "nearest_neighbour"
-
-    def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        order = nearest_neighbour_order(instance.goal_positions(), home_position_in_object(instance))
-        return Plan([int(g) for g in order])
-
-
-class ClusteredOrder(Planner):
-    """Baseline: the paper's first order (:meth:`planners.solver.Solver.reference_cluster_order`, LKH seed 0)."""
-
-    name = "clustered_lkh"
-
-    def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        solver = Solver(instance, SolverOptions(method="gm", seed=seed))
-        return Plan([int(g) for g in solver.order_for(solver.reference_cluster_order())])
-
-
-class MatrixLKHOrder(Planner):
-    """Baseline: LKH's closed tour on the move-time matrix (:mod:`agents.features`), the pointer model's target."""
-
-    name = "matrix_lkh"
-
-    def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        from agents.reinforce import expert_order
-
-        return Plan([int(g) for g in expert_order(instance_tensors(instance), seed)])
-
+__all__ = ["REPOSITORY_ROOT", "PPOOrderingAgent", "PPOTableAngleAgent", "PointerAgent", "load_agent", "resolve_planner"]
 
 class PointerAgent(Planner):
-    """The attention model of a ``.pt`` checkpoint (:func:`agents.reinforce.load_attention`)."""
+    """The attention model of a ``.pt`` checkpoint (:func:`armtable.agents.reinforce.load_attention`)."""
 
     name = "pointer"
     decodes = DECODES
 
     def __init__(self, path: str | Path) -> None:
-        from agents.reinforce import load_attention
+        from armtable.agents.reinforce import load_attention
 
         self.path = Path(path)
         self.model, self.meta = load_attention(self.path)
@@ -136,7 +50,7 @@ class PointerAgent(Planner):
 
     @torch.no_grad()
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        _check_decode(decode, samples)
+        check_decode(decode, samples)
         tensors = instance_tensors(instance)
         if decode == "greedy":
             out = self.model.decode(collate([tensors]), greedy=True)
@@ -177,7 +91,7 @@ class _PPOAgent(Planner):
         return info.get("solution")
 
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        _check_decode(decode, samples)
+        check_decode(decode, samples)
         if instance.n_goals > self.max_goals:
             raise RuntimeError(f"{self.name}: {instance.name!r} has {instance.n_goals} goals, more than the "
                                f"{self.max_goals} this policy's observation holds ({self.path})")  # fmt: skip
@@ -202,8 +116,8 @@ class PPOOrderingAgent(_PPOAgent):
     name = "ppo_order"
 
     def _env(self, instance: Instance) -> Any:
-        from envs.generator import FixedInstanceGenerator
-        from envs.goal_ordering import GoalOrderingEnv
+        from armtable.envs.generator import FixedInstanceGenerator
+        from armtable.envs.goal_ordering import GoalOrderingEnv
 
         return GoalOrderingEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals)
 
@@ -215,13 +129,12 @@ class PPOTableAngleAgent(_PPOAgent):
     places = True
 
     def _env(self, instance: Instance) -> Any:
-        from envs.generator import FixedInstanceGenerator
-        from envs.table_angle import TableAngleEnv
-        from planners.candidates import table_angles
-        from planners.solver import METHODS
+        from armtable.envs.generator import FixedInstanceGenerator
+        from armtable.envs.table_angle import TableAngleEnv
+        from armtable.planners.problem.candidates import FINE_STEP, table_angles
 
         table = instance.cell.table
-        n_angles = len(table_angles(table.lower, table.upper, METHODS["dm"].step))
+        n_angles = len(table_angles(table.lower, table.upper, FINE_STEP))
         branches, rest = divmod(int(self.model.action_space.n), n_angles)
         if rest:
             raise ValueError(f"{self.path}: {self.model.action_space.n} actions do not fit {n_angles} table angles")
@@ -239,13 +152,6 @@ def _ppo_agent(path: Path) -> _PPOAgent:
     cls = PPOTableAngleAgent if "next_goal" in model.observation_space.spaces else PPOOrderingAgent
     return cls(path, model)
 
-
-#: Baseline planners known by name to :func:`resolve_planner` (``armtable evaluate``, suites' ``agent:``).
-BASELINES: dict[str, type[Planner]] = {
-    "nearest_neighbour": NearestNeighbourOrder,
-    "clustered_lkh": ClusteredOrder,
-    "matrix_lkh": MatrixLKHOrder,
-}
 
 #: Where relative checkpoint paths are also looked up: the repository (shipped checkpoints).
 REPOSITORY_ROOT = Path(__file__).resolve().parent.parent

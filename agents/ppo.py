@@ -1,6 +1,6 @@
 """MaskablePPO (sb3-contrib) on the armtable envs, with the masks of their ``action_masks()``.
 
-Training objects come from a pool (:class:`envs.generator.RandomInstanceGenerator` with
+Training objects come from a pool (:class:`armtable.envs.generator.RandomInstanceGenerator` with
 ``pool_seed``), evaluation episodes from a second pool (``pool_seed + 1``); neither uses the
 seeds of the held-out test objects. ``max_goals`` fixes the padded observation size, so a
 policy trained on small objects runs on objects up to that size (75: the paper's largest).
@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from planners.fileio import write_json
+from armtable.planners.fileio import write_json
 
 __all__ = ["ENV_NAMES", "PPOConfig", "make_env", "train_ppo"]
 
@@ -65,8 +65,8 @@ def make_env(config: PPOConfig, pool_seed: int, pool_size: int) -> Any:
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
-    import envs  # noqa: F401  (registers the ids)
-    from envs.generator import RandomInstanceGenerator
+    import armtable.envs  # noqa: F401  (registers the ids)
+    from armtable.envs.generator import RandomInstanceGenerator
 
     generator = RandomInstanceGenerator(config.n_goals, pool_size=pool_size, pool_seed=pool_seed)
     env = gym.make(ENV_NAMES[config.env], generator=generator, max_goals=config.max_goals)

@@ -1,17 +1,17 @@
-"""REINFORCE for :class:`agents.attention.AttentionModel` (Kool et al.), with two baselines.
+"""REINFORCE for :class:`armtable.agents.attention.AttentionModel` (Kool et al.), with two baselines.
 
-Training instances are a pool of random objects (:class:`envs.generator.RandomInstanceGenerator`
+Training instances are a pool of random objects (:class:`armtable.envs.generator.RandomInstanceGenerator`
 with ``pool_seed``), validation instances a second pool (``pool_seed + 1``); neither uses the
 seeds of the held-out evaluation objects. Each batch samples ``samples`` orders per instance
 from the policy; the cost of an order is its tour length on the move-time matrix
-(:mod:`agents.features`), and its advantage that cost minus a baseline:
+(:mod:`armtable.agents.features`), and its advantage that cost minus a baseline:
 
 - ``"rollout"`` (Kool et al. 2019): the cost of a frozen baseline policy's greedy order. After
   every epoch the baseline becomes the policy if the policy's greedy tours on the validation
   pool are shorter by a one-sided paired t-test at ``alpha``.
 - ``"samples"`` (the default; Kool et al.'s "Buy 4 REINFORCE samples, get a baseline for free",
   2019): the mean cost of the instance's other samples. Our policy starts at a
-  nearest-neighbour prior (see :mod:`agents.attention`) whose greedy order beats its samples;
+  nearest-neighbour prior (see :mod:`armtable.agents.attention`) whose greedy order beats its samples;
   against a greedy-rollout baseline nearly every advantage is then positive and the first
   updates only flatten the policy (measured: greedy validation tours 1.14 s -> 1.25 s after 60
   updates), while the leave-one-out mean is centred from the first update.
@@ -36,12 +36,13 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.attention import AttentionConfig, AttentionModel
-from agents.features import InstanceTensors, collate, instance_tensors
-from envs.generator import RandomInstanceGenerator
-from planners.bound import tour_length
-from planners.fileio import write_atomic, write_json
-from planners.ordering import matrix_tour_order
+from armtable.agents.attention import AttentionConfig, AttentionModel
+from armtable.agents.baselines import expert_order
+from armtable.agents.batch import collate
+from armtable.agents.features import InstanceTensors, instance_tensors
+from armtable.envs.generator import RandomInstanceGenerator
+from armtable.planners.bound import tour_length
+from armtable.planners.fileio import write_atomic, write_json
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -171,17 +172,6 @@ def load_attention(path: str | Path) -> tuple[AttentionModel, dict[str, Any]]:
     model.eval()
     meta = {k: v for k, v in state.items() if k not in ("model", "baseline", "optimizer", "rng")}
     return model, meta
-
-
-def expert_order(item: InstanceTensors, seed: int = 0) -> np.ndarray:
-    """LKH's closed tour on the instance's move-time matrix, as the goal order; the imitation target.
-
-    Of the tour's two directions (equally long: the matrix is symmetric) the one whose first
-    move is the shorter is taken, so the target is one order, not two.
-    """
-    order = matrix_tour_order(item.distance.astype(float), seed=seed)
-    d = item.distance
-    return order[::-1].copy() if len(order) > 1 and d[0, order[-1] + 1] < d[0, order[0] + 1] else order
 
 
 def _padded_orders(orders: list[np.ndarray]) -> torch.Tensor:

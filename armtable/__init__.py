@@ -1,7 +1,7 @@
 """armtable: plan a robot arm working together with a rotary positioning table.
 
-The importable layers are :mod:`planners` (cell model, kinematics, collision, search),
-:mod:`envs` (Gymnasium), :mod:`agents` (learning) and :mod:`experiments` (comparisons);
+The importable layers are :mod:`armtable.planners` (cell model, kinematics, collision, search),
+:mod:`armtable.envs` (Gymnasium), :mod:`armtable.agents` (learning) and :mod:`armtable.experiments` (comparisons);
 this package holds only the ``armtable`` command line.
 """
 

@@ -20,14 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.bound import instance_bound
-from planners.fileio import read_json, write_atomic, write_json
-from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
-from planners.gtsp import solve_gtsp
-from planners.joint import JointOptimizer, JointOptions
-from planners.peers import solve_robotsp
-from planners.solver import Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.planners.bound import instance_bound
+from armtable.planners.fileio import read_json, write_atomic, write_json
+from armtable.planners.methods.gtsp import solve_gtsp
+from armtable.planners.methods.joint import JointOptimizer, JointOptions
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.methods.robotsp import solve_robotsp
+from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
+from armtable.planners.verify import verify_solution
 
 
 def main() -> int:
@@ -151,7 +151,7 @@ def anytime_figure(rows: list[dict], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from experiments.figures import save_png
+    from armtable.experiments.figures import save_png
 
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     for r in rows:

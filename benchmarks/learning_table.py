@@ -32,9 +32,9 @@ def main() -> int:
     if args.bounds and Path(args.bounds).is_file() and not args.compute_bounds:
         bounds = json.loads(Path(args.bounds).read_text())
     elif args.compute_bounds:
-        from experiments.suite import load_suite
-        from planners.bound import instance_bound
-        from planners.fileio import write_json
+        from armtable.experiments.suite import load_suite
+        from armtable.planners.bound import instance_bound
+        from armtable.planners.fileio import write_json
 
         for ref in load_suite("learning").instances:
             bounds[ref.name] = instance_bound(ref.build()).value
@@ -76,7 +76,7 @@ def _figure(path: str, order: list[str], by: dict, instances: list[str], bounds:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from experiments.figures import save_png
+    from armtable.experiments.figures import save_png
 
     fig, ax = plt.subplots(figsize=(8, 0.45 * len(order) + 1.2))
     for k, m in enumerate(order):

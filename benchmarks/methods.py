@@ -18,10 +18,10 @@ import sys
 import time
 from pathlib import Path
 
-from planners.fileio import write_json
-from planners.generator import PAPER_OBJECTS, paper_instance
-from planners.solver import METHODS, Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.planners.fileio import write_json
+from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance
+from armtable.planners.verify import verify_solution
 
 
 def main() -> int:

@@ -13,7 +13,7 @@ ratios, not seconds):
 - ``search``: DM against GM on obj1..obj6, the same (reference) order, cold caches.
 - ``scaling``: DM calc time for N = 25, 50, 75, 150, 300 goals (random objects), fitted exponent.
 - ``pipelines``: the whole ``dm`` and ``rs_dm1`` pipelines (outer loop to convergence) on obj1..obj6.
-- ``envs``: steps per second of the Gymnasium environments (when :mod:`envs` provides them).
+- ``armtable.envs``: steps per second of the Gymnasium environments (when :mod:`armtable.envs` provides them).
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
@@ -32,13 +32,13 @@ from typing import Any
 
 import numpy as np
 
-from planners.collision import Boxes, boxes_overlap, pairs_overlap
-from planners.fileio import write_json
-from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
-from planners.kinematics import flange_pose, inverse_kinematics
-from planners.search import dijkstra_search, greedy_search
-from planners.solver import Solver, SolverOptions
-from planners.transforms import random_rotations
+from armtable.planners.cell.collision import Boxes, boxes_overlap, pairs_overlap
+from armtable.planners.cell.kinematics import flange_pose, inverse_kinematics
+from armtable.planners.cell.transforms import random_rotations
+from armtable.planners.fileio import write_json
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
+from armtable.planners.search import dijkstra_search, greedy_search
 
 SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs")
 
@@ -204,7 +204,7 @@ def bench_pipelines(args: argparse.Namespace, report: Callable[..., None]) -> di
 def bench_envs(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
     import gymnasium as gym
 
-    import envs  # noqa: F401  (registers the ids)
+    import armtable.envs  # noqa: F401  (registers the ids)
 
     out = {}
     for env_id in ("armtable/GoalOrdering-v0", "armtable/TableAngle-v0"):

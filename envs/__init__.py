@@ -2,14 +2,14 @@
 
 Importing this package registers:
 
-- ``armtable/GoalOrdering-v0`` (:class:`envs.goal_ordering.GoalOrderingEnv`): the agent picks
+- ``armtable/GoalOrdering-v0`` (:class:`armtable.envs.goal_ordering.GoalOrderingEnv`): the agent picks
   the next goal; the oracle places table and arm by GM's rule; reward ``"greedy"`` (minus
   each move's time) or ``"exact"`` (minus DM's T of the finished order);
-- ``armtable/TableAngle-v0`` (:class:`envs.table_angle.TableAngleEnv`): the order is given (the
+- ``armtable/TableAngle-v0`` (:class:`armtable.envs.table_angle.TableAngleEnv`): the order is given (the
   paper's clustered LKH order by default); the agent picks the table angle and IK branch of
   each goal; reward minus each move's time.
 
-``gymnasium.make("envs:armtable/GoalOrdering-v0")`` imports and makes in one call. Both envs
+``gymnasium.make("armtable.envs:armtable/GoalOrdering-v0")`` imports and makes in one call. Both envs
 have Dict observations of fixed-size float32 vectors, ``action_masks()`` for sb3-contrib's
 MaskablePPO, and at the end of a cycle ``info["solution"]`` in the solver's JSON form.
 
@@ -22,12 +22,12 @@ Gymnasium's ``AsyncVectorEnv`` pass ``vector_kwargs={"context": "forkserver"}`` 
 
 The pieces, one concern per module:
 
-- :mod:`envs.types` - episode state, observation bounds;
-- :mod:`envs.generator` - instance generators (random, pooled, fixed) and goal orders;
-- :mod:`envs.oracle` - the per-instance planner queries, cached;
-- :mod:`envs.reward` - reward modes and the failure penalty;
-- :mod:`envs.viewer` - ``render()`` pictures and :func:`envs.viewer.animate_solution` GIFs;
-- :mod:`envs.base`, :mod:`envs.goal_ordering`, :mod:`envs.table_angle` - the envs.
+- :mod:`armtable.envs.types` - episode state, observation bounds;
+- :mod:`armtable.envs.generator` - instance generators (random, pooled, fixed) and goal orders;
+- :mod:`armtable.envs.oracle` - the per-instance planner queries, cached;
+- :mod:`armtable.envs.reward` - reward modes and the failure penalty;
+- :mod:`armtable.envs.viewer` - ``render()`` pictures and :func:`armtable.envs.viewer.animate_solution` GIFs;
+- :mod:`armtable.envs.base`, :mod:`armtable.envs.goal_ordering`, :mod:`armtable.envs.table_angle` - the envs.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -40,8 +40,8 @@ MAX_EPISODE_STEPS = 100
 
 #: The registered ids and their entry points.
 ENV_IDS: dict[str, str] = {
-    "armtable/GoalOrdering-v0": "envs.goal_ordering:GoalOrderingEnv",
-    "armtable/TableAngle-v0": "envs.table_angle:TableAngleEnv",
+    "armtable/GoalOrdering-v0": "armtable.envs.goal_ordering:GoalOrderingEnv",
+    "armtable/TableAngle-v0": "armtable.envs.table_angle:TableAngleEnv",
 }
 
 for _env_id, _entry_point in ENV_IDS.items():

@@ -12,7 +12,7 @@ decides what an action chooses (:meth:`ArmTableEnv._apply`) and which actions ar
   move after which no allowed action is left (a dead end);
 - when the cycle is complete, ``info["solution"]`` is the solver's JSON form
   (``armtable-solution/1``) and ``info["instance"]`` the instance's, ready for
-  :func:`planners.verify.verify_solution`.
+  :func:`armtable.planners.verify.verify_solution`.
 """
 
 from __future__ import annotations
@@ -25,14 +25,14 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from envs.generator import InstanceGenerator, RandomInstanceGenerator
-from envs.oracle import Oracle
-from envs.reward import failure_penalty
-from envs.types import EpisodeState, ObservationBounds
-from envs.viewer import CellViewer
-from planners.instance import Instance
-from planners.solver import Solution
-from planners.verify import path_working_time
+from armtable.envs.generator import InstanceGenerator, RandomInstanceGenerator
+from armtable.envs.oracle import Oracle
+from armtable.envs.reward import failure_penalty
+from armtable.envs.types import EpisodeState, ObservationBounds
+from armtable.envs.viewer import CellViewer
+from armtable.planners.problem.instance import Instance
+from armtable.planners.solution import Solution
+from armtable.planners.verify import path_working_time
 
 __all__ = ["MAX_REDRAWS", "ArmTableEnv"]
 

@@ -15,10 +15,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planners.cell import Cell, default_cell
-from planners.generator import random_instance
-from planners.instance import FACES, Instance
-from planners.solver import Solver
+from armtable.planners.cell.model import Cell, default_cell
+from armtable.planners.ordering import paper_first_order
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import FACES, Instance
 
 __all__ = ["ClusteredOrder", "FixedInstanceGenerator", "InstanceGenerator", "OrderFn", "RandomInstanceGenerator"]
 
@@ -41,11 +41,11 @@ class InstanceGenerator(abc.ABC):
 
 
 class RandomInstanceGenerator(InstanceGenerator):
-    """Random workpieces of :func:`planners.generator.random_instance`, N goals drawn uniformly.
+    """Random workpieces of :func:`armtable.planners.problem.generator.random_instance`, N goals drawn uniformly.
 
     Args:
         n_goals: N, or an inclusive range ``(low, high)`` to draw N from.
-        cell: the cell (default: the paper's, :func:`planners.cell.default_cell`).
+        cell: the cell (default: the paper's, :func:`armtable.planners.cell.model.default_cell`).
         faces: the faces goals are spread over.
         random_spin: turn each goal by a random angle about its approach axis.
         pool_size: None draws a fresh instance at every reset (N, then a seed for a new
@@ -128,23 +128,22 @@ class FixedInstanceGenerator(InstanceGenerator):
 
 
 class OrderFn(abc.ABC):
-    """The goal order TableAngle-v0 places the arm and table along, from the instance's solver."""
+    """The goal order TableAngle-v0 places the arm and table along, a function of the instance."""
 
     @abc.abstractmethod
-    def __call__(self, solver: Solver) -> np.ndarray:
-        """A permutation ``(N,)`` of the goal indices of ``solver.instance``."""
+    def __call__(self, instance: Instance) -> np.ndarray:
+        """A permutation ``(N,)`` of the goal indices of ``instance``."""
 
 
 class ClusteredOrder(OrderFn):
-    """The paper's first order (section IV-A), as :meth:`planners.solver.Solver.solve` makes it.
+    """The paper's first order (section IV-A), the one its outer loop starts from.
 
-    Goals clustered by face, the clusters ordered by 2-opt on their mean positions
-    (:func:`planners.ordering.order_clusters`), then :meth:`Solver.order_for` (connecting goals,
-    LKH inside each cluster with ``solver.options.seed``).
+    Goals clustered by face, the clusters ordered by 2-opt on their mean positions, connecting
+    goals, LKH inside each cluster (:func:`armtable.planners.ordering.paper_first_order`, LKH seed 0).
     """
 
     def __repr__(self) -> str:
         return "ClusteredOrder()"
 
-    def __call__(self, solver: Solver) -> np.ndarray:
-        return np.asarray(solver.order_for(solver.reference_cluster_order()), dtype=int)
+    def __call__(self, instance: Instance) -> np.ndarray:
+        return np.asarray(paper_first_order(instance), dtype=int)

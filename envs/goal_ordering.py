@@ -7,11 +7,11 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from envs.base import ArmTableEnv
-from envs.generator import InstanceGenerator
-from envs.reward import RewardFn, make_reward
-from envs.viewer import CellViewer
-from planners.search import move_cost
+from armtable.envs.base import ArmTableEnv
+from armtable.envs.generator import InstanceGenerator
+from armtable.envs.reward import RewardFn, make_reward
+from armtable.envs.viewer import CellViewer
+from armtable.planners.search import move_cost
 
 __all__ = ["GoalOrderingEnv"]
 
@@ -24,7 +24,7 @@ class GoalOrderingEnv(ArmTableEnv):
     Positioning Table with Arrangement of Multiple Goals* (section IV): a 6-axis arm and a
     rotary table must visit N goals on a box-shaped workpiece, starting and ending at home, in
     minimum working time T. At each step the agent picks the next goal; an oracle (the
-    planner's layered graph, :class:`envs.oracle.Oracle`) places the table and the arm for it by
+    planner's layered graph, :class:`armtable.envs.oracle.Oracle`) places the table and the arm for it by
     GM's rule: among all table angles (every 5 degrees) and IK branches of that goal, the
     configuration with the quickest collision-free straight joint-space move from the current
     one; for the last goal, it must also have a collision-free move home.
@@ -60,12 +60,12 @@ class GoalOrderingEnv(ArmTableEnv):
     ``reward="greedy"``: minus the time (s, eq. 3) of each move as it is made; the last step
     also pays the move home, so the return is minus the T of the oracle's placement.
     ``reward="exact"``: 0 per step, and at the last step minus DM's T of the finished order
-    (:func:`planners.search.dijkstra_search` over every table angle and IK branch at
+    (:func:`armtable.planners.search.dijkstra_search` over every table angle and IK branch at
     5 degrees), the best T of any placement of that order. The transitions (and thus the
     masks and dead ends) are GM's in both modes. A failing step (a masked action, or a move
     after which no goal is reachable: a dead end) gets ``-penalty`` instead; by default
-    ``penalty = (N + 1) * t_max`` (:func:`envs.reward.failure_penalty`), so finishing always
-    beats failing. A :class:`envs.reward.RewardFn` object may be passed instead of a name.
+    ``penalty = (N + 1) * t_max`` (:func:`armtable.envs.reward.failure_penalty`), so finishing always
+    beats failing. A :class:`armtable.envs.reward.RewardFn` object may be passed instead of a name.
 
     ## Starting State
 
@@ -80,17 +80,17 @@ class GoalOrderingEnv(ArmTableEnv):
     ``info["instance"]`` is the instance's dict and, after a full cycle, ``info["solution"]``
     the cycle in the solver's JSON form (``armtable-solution/1``: the path of N + 2 rows,
     ``at_goal`` 1..N, ``working_time_s`` = its T; DM's path in the exact mode), which
-    :func:`planners.verify.verify_solution` accepts. Truncation only by the registered
+    :func:`armtable.planners.verify.verify_solution` accepts. Truncation only by the registered
     ``max_episode_steps`` guard (100), never reached with ``max_goals`` <= 100.
 
     ## Arguments
 
-    - ``generator``: an :class:`envs.generator.InstanceGenerator` (default
+    - ``generator``: an :class:`armtable.envs.generator.InstanceGenerator` (default
       ``RandomInstanceGenerator()``: fresh random objects with 10..25 goals).
     - ``reward``: ``"greedy"``, ``"exact"`` or a ``RewardFn``.
     - ``max_goals``: M, the padded size (default: the generator's largest N).
     - ``penalty``: the failure penalty (s), or None for the default above.
-    - ``viewer``: a :class:`envs.viewer.CellViewer` (default: a new one).
+    - ``viewer``: a :class:`armtable.envs.viewer.CellViewer` (default: a new one).
     - ``render_mode``: None, ``"rgb_array"`` or ``"human"``.
     - ``oracle_cache``: how many instances' oracles to keep.
 
@@ -102,8 +102,8 @@ class GoalOrderingEnv(ArmTableEnv):
 
     >>> import gymnasium as gym
     >>> import numpy as np
-    >>> import envs
-    >>> from envs.generator import RandomInstanceGenerator
+    >>> import armtable.envs
+    >>> from armtable.envs.generator import RandomInstanceGenerator
     >>> env = gym.make("armtable/GoalOrdering-v0", generator=RandomInstanceGenerator(5, pool_size=2))
     >>> obs, info = env.reset(seed=42)
     >>> obs["move_time"].shape, env.action_space

@@ -1,8 +1,8 @@
 """The planners as the envs' oracle: one object per instance, its answers cached across episodes.
 
-An :class:`Oracle` wraps ``Solver(instance, SolverOptions(method="dm"))``: the candidate
+An :class:`Oracle` wraps the instance's search graph (:func:`armtable.planners.search.build_graph`): the candidate
 configurations of every goal (table angles every 5 degrees x every IK branch, filtered for
-collisions) and the :class:`planners.search.SearchGraph` with its shared cache of move
+collisions) and the :class:`armtable.planners.search.SearchGraph` with its shared cache of move
 verdicts. The envs ask it one batched question per step:
 
 - :meth:`Oracle.nearest` - GM's rule for several goals at once: for each, the cheapest
@@ -10,7 +10,7 @@ verdicts. The envs ask it one batched question per step:
   also have a collision-free move home);
 - :meth:`Oracle.free` - which candidate configurations of one goal a collision-free move from
   the current configuration reaches (and, for the last goal, leaves for home);
-- :meth:`Oracle.exact` - DM (:func:`planners.search.dijkstra_search`) over a whole order.
+- :meth:`Oracle.exact` - DM (:func:`armtable.planners.search.dijkstra_search`) over a whole order.
 
 The answers depend only on the instance, never on what was cached before, so episodes stay
 reproducible while an instance's later episodes get cheaper.
@@ -24,11 +24,9 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 
-from planners.instance import FACES, Instance
-from planners.kinematics import tcp_pose
-from planners.search import HOME, SearchResult, dijkstra_search, move_cost
-from planners.solver import Solver, SolverOptions
-from planners.transforms import invert_transform
+from armtable.planners.cell.kinematics import object_from_tcp
+from armtable.planners.problem.instance import FACES, Instance
+from armtable.planners.search import HOME, SearchResult, build_graph, dijkstra_search, move_cost
 
 __all__ = ["Oracle", "numba_threads"]
 
@@ -65,9 +63,8 @@ class Oracle:
 
     def __init__(self, instance: Instance, *, batch: int = 8, threads: int | None = 1) -> None:
         self.instance = instance
-        self.solver = Solver(instance, SolverOptions(method="dm"))
-        self.graph = self.solver.graph
-        self.angles = self.solver.angles
+        self.graph = build_graph(instance)
+        self.angles = self.graph.candidates.angles
         self.batch = batch
         self.threads = threads
         self.queries = 0
@@ -79,7 +76,7 @@ class Oracle:
         self._slots: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._features: dict[int, dict[str, np.ndarray]] = {}
         self._tcp: dict[tuple[int, int], np.ndarray] = {}
-        self._orders: dict[Callable[[Solver], Sequence[int]], np.ndarray] = {}
+        self._orders: dict[Callable[[Instance], Sequence[int]], np.ndarray] = {}
 
     @property
     def n_goals(self) -> int:
@@ -96,9 +93,8 @@ class Oracle:
     def tcp_in_object(self, source: tuple[int, int]) -> np.ndarray:
         """``(3,)`` TCP position at vertex ``source = (goal, vertex)`` in the workpiece frame (m), cached."""
         if source not in self._tcp:
-            cell, q = self.instance.cell, self.configuration(*source)
-            world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, q[1:])
-            self._remember(self._tcp, source, (invert_transform(cell.table.world_from_object(q[0])) @ world_tcp)[:3, 3])
+            tcp = object_from_tcp(self.instance.cell, self.configuration(*source))[:3, 3]
+            self._remember(self._tcp, source, tcp)
         return self._tcp[source]
 
     # ------------------------------------------------------------------ per-instance constants
@@ -148,10 +144,10 @@ class Oracle:
             self._next_min[key] = out
         return self._next_min[key]
 
-    def order(self, order_fn: Callable[[Solver], Sequence[int]]) -> np.ndarray:
-        """``order_fn(self.solver)``, cached per order function (the default order of TableAngle-v0)."""
+    def order(self, order_fn: Callable[[Instance], Sequence[int]]) -> np.ndarray:
+        """``order_fn(self.instance)``, cached per order function (the default order of TableAngle-v0)."""
         if order_fn not in self._orders:
-            self._orders[order_fn] = np.asarray(order_fn(self.solver), dtype=int)
+            self._orders[order_fn] = np.asarray(order_fn(self.instance), dtype=int)
         return self._orders[order_fn]
 
     # ------------------------------------------------------------------ the per-step queries
@@ -161,7 +157,7 @@ class Oracle:
         """GM's move from ``source = (goal, vertex)`` to each of ``goals``.
 
         For each goal the candidates are taken in increasing move time (ties by vertex index,
-        as :func:`planners.search.greedy_search` does) and the first one with a collision-free
+        as :func:`armtable.planners.search.greedy_search` does) and the first one with a collision-free
         move is chosen; with ``home_check`` it must also have a collision-free move home.
         All goals are checked together, in one batch per round.
 

@@ -12,9 +12,9 @@ import abc
 
 import numpy as np
 
-from envs.oracle import Oracle
-from envs.types import EpisodeState, max_move_time
-from planners.instance import Instance
+from armtable.envs.oracle import Oracle
+from armtable.envs.types import EpisodeState, max_move_time
+from armtable.planners.problem.instance import Instance
 
 __all__ = ["REWARDS", "ExactReward", "GreedyReward", "RewardFn", "failure_penalty", "make_reward"]
 
@@ -72,7 +72,7 @@ class GreedyReward(RewardFn):
 class ExactReward(RewardFn):
     """``"exact"``: zero per step, then minus DM's T of the finished order.
 
-    DM (:func:`planners.search.dijkstra_search`) searches every table angle (5 degrees) and IK
+    DM (:func:`armtable.planners.search.dijkstra_search`) searches every table angle (5 degrees) and IK
     branch of the order, so the return is the best T any placement of that order achieves; the
     reported path is DM's.
     """

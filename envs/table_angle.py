@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from envs.base import ArmTableEnv
-from envs.generator import ClusteredOrder, InstanceGenerator, OrderFn
-from envs.viewer import CellViewer
-from planners.candidates import table_angles
-from planners.search import HOME, move_cost
-from planners.solver import METHODS
+from armtable.envs.base import ArmTableEnv
+from armtable.envs.generator import ClusteredOrder, InstanceGenerator, OrderFn
+from armtable.envs.viewer import CellViewer
+from armtable.planners.methods.paper import METHODS
+from armtable.planners.problem.candidates import table_angles
+from armtable.planners.search import HOME, move_cost
 
 __all__ = ["TableAngleEnv"]
 
@@ -63,7 +63,7 @@ class TableAngleEnv(ArmTableEnv):
     Minus the time (s, eq. 3) of each move; the last step also pays the move home, so the
     return of a full cycle is minus its T. A failing step (a masked action, or a dead end: no
     allowed slot for the next goal) gets ``-penalty`` instead, by default ``(N + 1) * t_max``
-    (:func:`envs.reward.failure_penalty`).
+    (:func:`armtable.envs.reward.failure_penalty`).
 
     ## Starting State
 
@@ -79,9 +79,9 @@ class TableAngleEnv(ArmTableEnv):
 
     ## Arguments
 
-    - ``generator``: an :class:`envs.generator.InstanceGenerator` (default
+    - ``generator``: an :class:`armtable.envs.generator.InstanceGenerator` (default
       ``RandomInstanceGenerator()``).
-    - ``order_fn``: an :class:`envs.generator.OrderFn` (default ``ClusteredOrder()``).
+    - ``order_fn``: an :class:`armtable.envs.generator.OrderFn` (default ``ClusteredOrder()``).
     - ``max_branches``: K, the IK branches offered per table angle (default 8; the paper's
       cell has at most 12 to 18 at an angle, 95 % of them ranked below 8).
     - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``: as
@@ -95,8 +95,8 @@ class TableAngleEnv(ArmTableEnv):
 
     >>> import gymnasium as gym
     >>> import numpy as np
-    >>> import envs
-    >>> from envs.generator import RandomInstanceGenerator
+    >>> import armtable.envs
+    >>> from armtable.envs.generator import RandomInstanceGenerator
     >>> env = gym.make("armtable/TableAngle-v0", generator=RandomInstanceGenerator(4, pool_size=1))
     >>> obs, info = env.reset(seed=0)
     >>> env.action_space, obs["candidate_move_time"].shape

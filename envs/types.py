@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from gymnasium import spaces
 
-from planners.cell import Cell
-from planners.instance import FACES, Instance
-from planners.search import HOME
+from armtable.planners.cell.model import Cell
+from armtable.planners.problem.instance import FACES, Instance
+from armtable.planners.search import HOME
 
 __all__ = ["N_FACES", "POSITION_BOUND", "EpisodeState", "ObservationBounds", "max_move_time"]
 
@@ -83,7 +83,7 @@ class EpisodeState:
     """What an episode has done so far on one instance.
 
     order : (s,) goal indices reached, in visiting order;
-    vertices : (s,) their vertex indices in the oracle's :class:`planners.search.SearchGraph`;
+    vertices : (s,) their vertex indices in the oracle's :class:`armtable.planners.search.SearchGraph`;
     path : (s + 1,) configurations (7,), home first (and home again last once ``complete``);
     move_times : (s,) the time of each move made (s), eq. (3);
     visited : (N,) bool.

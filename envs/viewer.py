@@ -1,6 +1,6 @@
 """Pictures of the cell: the env's ``render()`` and GIFs of a whole solution.
 
-The boxes drawn are the planner's own collision boxes (:class:`planners.collision.CellBoxes`):
+The boxes drawn are the planner's own collision boxes (:class:`armtable.planners.cell.collision.CellBoxes`):
 the arm's links and tool posed by FK, the table and the workpiece turned by the table angle.
 Goals are dots on the workpiece with a short stroke along their approach axis: red not yet
 visited, green visited, blue the current one. matplotlib (3D, Agg canvas) is imported inside
@@ -18,10 +18,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from planners.cell import Cell
-from planners.collision import Boxes, CellBoxes
-from planners.instance import Instance
-from planners.search import move_cost
+from armtable.planners.cell.collision import Boxes, CellBoxes
+from armtable.planners.cell.model import Cell
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import move_cost
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -8,18 +8,18 @@ from results.csv alone.
 
 Modules, in the order a run goes through them:
 
-- :mod:`experiments.suite` (with :mod:`experiments.fields`) - the suite YAML schema;
-- :mod:`experiments.plan` - the runs of a suite and their deterministic ids;
-- :mod:`experiments.worker` - one run: build, solve, verify;
-- :mod:`experiments.backends` - serial, local processes, Ray;
-- :mod:`experiments.records`, :mod:`experiments.store` - run records, results.csv, the folder;
-- :mod:`experiments.progress` - the progress display;
-- :mod:`experiments.runner` - :func:`run_suite`, the whole run;
-- :mod:`experiments.summary`, :mod:`experiments.findings`, :mod:`experiments.figures`,
-  :mod:`experiments.report` - the report;
-- :mod:`experiments.cli` - the ``experiments`` subcommand (:func:`register`).
+- :mod:`armtable.experiments.suite` (with :mod:`armtable.experiments.fields`) - the suite YAML schema;
+- :mod:`armtable.experiments.plan` - the runs of a suite and their deterministic ids;
+- :mod:`armtable.experiments.worker` - one run: build, solve, verify;
+- :mod:`armtable.experiments.backends` - serial, local processes, Ray;
+- :mod:`armtable.experiments.records`, :mod:`armtable.experiments.store` - run records, results.csv, the folder;
+- :mod:`armtable.experiments.progress` - the progress display;
+- :mod:`armtable.experiments.runner` - :func:`run_suite`, the whole run;
+- :mod:`armtable.experiments.summary`, :mod:`armtable.experiments.findings`, :mod:`armtable.experiments.figures`,
+  :mod:`armtable.experiments.report` - the report;
+- :mod:`armtable.cli.experiments` - the ``armtable.experiments`` subcommand (:func:`register`).
 
-Importing the package is cheap (the ``armtable`` parser imports :mod:`experiments.cli`); the
+Importing the package is cheap (the ``armtable`` parser imports :mod:`armtable.cli.experiments`); the
 names below load their module on first use.
 """
 
@@ -31,13 +31,13 @@ from typing import Any
 __all__ = ["Runner", "RunnerOptions", "Suite", "build_report", "load_suite", "register", "run_suite"]
 
 _WHERE = {
-    "Runner": "experiments.runner",
-    "RunnerOptions": "experiments.runner",
-    "run_suite": "experiments.runner",
-    "Suite": "experiments.suite",
-    "load_suite": "experiments.suite",
-    "build_report": "experiments.report",
-    "register": "experiments.cli",
+    "Runner": "armtable.experiments.runner",
+    "RunnerOptions": "armtable.experiments.runner",
+    "run_suite": "armtable.experiments.runner",
+    "Suite": "armtable.experiments.suite",
+    "load_suite": "armtable.experiments.suite",
+    "build_report": "armtable.experiments.report",
+    "register": "armtable.cli.experiments",
 }
 
 

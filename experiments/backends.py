@@ -1,6 +1,6 @@
 """Where runs execute: this process, local worker processes, or a Ray cluster.
 
-Each backend's :meth:`run` is a generator of :class:`~experiments.worker.RunResult` in order
+Each backend's :meth:`run` is a generator of :class:`~armtable.experiments.worker.RunResult` in order
 of completion. Closing it (``contextlib.closing``), an exception or Ctrl-C in the consumer
 stops the work still in flight: pending runs are cancelled, local workers are terminated and a
 Ray instance started here is shut down. Results already yielded are the caller's to keep.
@@ -26,9 +26,9 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 
-from experiments.plan import RunSpec
-from experiments.worker import RunResult, error_result, execute_run, set_threads
-from planners.fileio import InputError
+from armtable.experiments.plan import RunSpec
+from armtable.experiments.worker import RunResult, error_result, execute_run, set_threads
+from armtable.planners.fileio import InputError
 
 __all__ = ["RAY_ADDRESS_VARIABLE", "LocalBackend", "RayBackend", "SerialBackend", "make_backend"]
 

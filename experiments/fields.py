@@ -1,6 +1,6 @@
 """Typed access to parsed YAML mappings that fails with one-line errors naming the field.
 
-Every accessor raises :class:`planners.fileio.InputError` ``"<file>: <field path>: <reason>"``,
+Every accessor raises :class:`armtable.planners.fileio.InputError` ``"<file>: <field path>: <reason>"``,
 the field path written like ``methods[2].max_orders``.
 """
 
@@ -10,7 +10,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from planners.fileio import InputError
+from armtable.planners.fileio import InputError
 
 __all__ = ["Fields"]
 

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.summary import Summary
-from planners.fileio import write_atomic
+from armtable.experiments.summary import Summary
+from armtable.planners.fileio import write_atomic
 
 __all__ = ["FIGURES", "draw_figures", "save_png"]
 

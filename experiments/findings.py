@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments.summary import Summary
+from armtable.experiments.summary import Summary
 
 __all__ = ["COMPARABLE", "Finding", "paper_findings"]
 

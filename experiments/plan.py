@@ -2,7 +2,7 @@
 
 A run id is readable and stable: ``<instance>-<method>-s<seed>-<hash>``, the hash (12 hex
 digits of SHA-256) over the canonical JSON of the instance's identity
-(:meth:`~experiments.suite.InstanceRef.key`), the settings and the seed. The method entry's
+(:meth:`~armtable.experiments.suite.InstanceRef.key`), the settings and the seed. The method entry's
 label is not part of it: renaming a label reuses the finished runs.
 """
 
@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from experiments.suite import InstanceRef, Suite
+from armtable.experiments.suite import InstanceRef, Suite
 
 __all__ = ["RunSpec", "make_run_id", "plan_runs", "settings_json"]
 
@@ -33,8 +33,8 @@ class RunSpec:
     def is_agent(self) -> bool:
         return "agent" in self.settings
 
-    def method_options(self):  # -> the method's options object (planners.methods.make_options)
-        from planners.methods import make_options
+    def method_options(self):  # -> the method's options object (armtable.planners.methods.registry.make_options)
+        from armtable.planners.methods.registry import make_options
 
         options = {k: v for k, v in self.settings.items() if k != "method"}
         return make_options(self.settings["method"], seed=self.seed, **options)

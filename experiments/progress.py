@@ -15,7 +15,7 @@ import sys
 import time
 from typing import TextIO
 
-from experiments.records import RunRecord
+from armtable.experiments.records import RunRecord
 
 __all__ = ["Progress", "format_duration"]
 

@@ -2,7 +2,7 @@
 
 ``status`` is one of:
 
-- ``ok``: a solution, checked by :func:`planners.verify.verify_solution` and valid;
+- ``ok``: a solution, checked by :func:`armtable.planners.verify.verify_solution` and valid;
 - ``invalid``: a solution the verifier rejects (``error`` holds its reasons; a failed row);
 - ``infeasible``: no goal order had a collision-free path;
 - ``error``: the run raised (``error`` holds the exception); retried by the next run;
@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from planners.fileio import InputError, write_atomic
+from armtable.planners.fileio import InputError, write_atomic
 
 __all__ = ["CSV_COLUMNS", "FINAL_STATUSES", "RECORD_FORMAT", "RunRecord", "read_results", "write_results"]
 
@@ -89,7 +89,7 @@ class RunRecord:
 
     def to_row(self) -> dict[str, str]:
         """The results.csv row (strings; empty for missing values)."""
-        from experiments.plan import settings_json
+        from armtable.experiments.plan import settings_json
 
         values = {
             "instance": self.instance, "N": self.n_goals, "method": self.method,

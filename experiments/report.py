@@ -2,7 +2,7 @@
 
 The report has: what was run; T and calc time as method x object tables (the data of Figs. 6
 and 7; the best per object in bold); the paper's findings with the verdict the data give
-(:mod:`experiments.findings`); the figures (:mod:`experiments.figures`); the failed runs. It
+(:mod:`armtable.experiments.findings`); the figures (:mod:`armtable.experiments.figures`); the failed runs. It
 holds nothing but what results.csv holds, so rebuilding it gives the same file.
 """
 
@@ -13,11 +13,11 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from experiments.figures import draw_figures
-from experiments.findings import paper_findings
-from experiments.records import RunRecord, read_results
-from experiments.summary import Summary, summarize
-from planners.fileio import InputError, write_atomic
+from armtable.experiments.figures import draw_figures
+from armtable.experiments.findings import paper_findings
+from armtable.experiments.records import RunRecord, read_results
+from armtable.experiments.summary import Summary, summarize
+from armtable.planners.fileio import InputError, write_atomic
 
 __all__ = ["build_report", "render_report"]
 
@@ -66,7 +66,7 @@ def render_report(records: list[RunRecord], figures: list[str]) -> str:
         f" ({', '.join(map(str, seeds))}).",
         f"Calculation-time limit per run: {_limits(records)}; {reached} run(s) reached it"
         + (" (their T may be worse than with more time)." if reached else "."),
-        "Every solution was checked by the shared verifier (`planners.verify.verify_solution`, python-fcl).",
+        "Every solution was checked by the shared verifier (`armtable.planners.verify.verify_solution`, python-fcl).",
         "Calculation time = candidate set-up (IK and static collision filter) + search, in seconds;"
         " with several seeds the cells are means.",
         "",

@@ -1,18 +1,18 @@
 """Run a suite into an output folder, in parallel and resumably, then write its report.
 
-:class:`Runner` plans the suite's runs (:mod:`experiments.plan`), skips those whose final
-record is already in the folder (:mod:`experiments.store`), sends the rest to a backend
-(:mod:`experiments.backends`), stores each result the moment it arrives and rebuilds
-results.csv, then writes report.md and the figures (:mod:`experiments.report`).
+:class:`Runner` plans the suite's runs (:mod:`armtable.experiments.plan`), skips those whose final
+record is already in the folder (:mod:`armtable.experiments.store`), sends the rest to a backend
+(:mod:`armtable.experiments.backends`), stores each result the moment it arrives and rebuilds
+results.csv, then writes report.md and the figures (:mod:`armtable.experiments.report`).
 
 Stopping: Ctrl-C (or SIGTERM) cancels the runs in flight, keeps every finished one and
 raises ``KeyboardInterrupt``; a hard kill loses only the runs in flight. Running the same
 command again completes the rest. Agent entries run like methods, through
-:func:`agents.evaluate.solve_with` (the worker loads each checkpoint once).
+:func:`armtable.agents.evaluate.solve_with` (the worker loads each checkpoint once).
 
 Example::
 
-    from experiments import run_suite
+    from armtable.experiments import run_suite
     run_suite("paper", "results/paper", workers=2, time_limit=60)
 """
 
@@ -28,13 +28,13 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from experiments.backends import make_backend
-from experiments.plan import RunSpec, plan_runs
-from experiments.progress import Progress
-from experiments.records import RunRecord
-from experiments.store import RunStore
-from experiments.suite import Suite, load_suite
-from planners.fileio import write_json
+from armtable.experiments.backends import make_backend
+from armtable.experiments.plan import RunSpec, plan_runs
+from armtable.experiments.progress import Progress
+from armtable.experiments.records import RunRecord
+from armtable.experiments.store import RunStore
+from armtable.experiments.suite import Suite, load_suite
+from armtable.planners.fileio import write_json
 
 __all__ = ["Runner", "RunnerOptions", "run_suite"]
 
@@ -136,7 +136,7 @@ class Runner:
         finally:
             store.unlock()
         if self.options.report:
-            from experiments.report import build_report
+            from armtable.experiments.report import build_report
 
             build_report(store.root)
         return store.results_csv

@@ -21,9 +21,9 @@ import os
 import sys
 from pathlib import Path
 
-from experiments.records import RunRecord, write_results
-from experiments.worker import RunResult
-from planners.fileio import InputError, write_json
+from armtable.experiments.records import RunRecord, write_results
+from armtable.experiments.worker import RunResult
+from armtable.planners.fileio import InputError, write_json
 
 __all__ = ["RunStore"]
 

@@ -14,11 +14,11 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
       - gm                         # a method of Table II with the suite's settings
       - method: rs_dm1             # a method with its own SolverOptions fields (s, rad)
         label: rs_dm1_fast         # optional; default: the method name; unique in the suite
-        time_limit: 30             # any field of planners.solver.SolverOptions but method, seed
+        time_limit: 30             # any field of armtable.planners.methods.paper.SolverOptions but method, seed
         one_branch: true
         max_orders: 10
-      - method: joint              # joint (planners.joint.JointOptions fields), robotsp (none
-        max_kicks: 50              #   but the seed) or gtsp (planners.methods.GtspOptions)
+      - method: joint              # joint (armtable.planners.methods.joint.JointOptions fields), robotsp (none
+        max_kicks: 50              #   but the seed) or gtsp (armtable.planners.methods.gtsp.GtspOptions)
       - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
         label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
         placement: dm              #   clustered_lkh, matrix_lkh; optional: placement (a method of
@@ -27,11 +27,11 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         improve: 2opt              #   (2opt: 2-opt on the cheapest-move matrix before placement)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
-option field whose value differs from its default (:func:`planners.methods.method_fields`).
+option field whose value differs from its default (:func:`armtable.planners.methods.registry.method_fields`).
 
 ``random`` makes one instance per (goals, seed) pair with
-:func:`planners.generator.random_instance`, named ``random_n<N>_s<seed>``. Every problem is a
-one-line :class:`planners.fileio.InputError` naming the file, the field and the reason.
+:func:`armtable.planners.problem.generator.random_instance`, named ``random_n<N>_s<seed>``. Every problem is a
+one-line :class:`armtable.planners.fileio.InputError` naming the file, the field and the reason.
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from experiments.fields import Fields
-from planners.fileio import InputError
+from armtable.experiments.fields import Fields
+from armtable.planners.fileio import InputError
 
 __all__ = ["BUILTIN_SUITES", "InstanceRef", "MethodSpec", "Suite", "load_suite", "parse_suite"]
 
@@ -81,12 +81,12 @@ class InstanceRef:
             return {"file": self.name, "sha256": self.sha256}
         return {"random": {"goals": self.n_goals, "seed": self.seed, "random_spin": self.random_spin}}
 
-    def build(self):  # -> planners.instance.Instance
+    def build(self):  # -> armtable.planners.problem.instance.Instance
         """The instance itself (generated or loaded)."""
         import numpy as np
 
-        from planners.generator import paper_instance, random_instance
-        from planners.instance import load_instance
+        from armtable.planners.problem.generator import paper_instance, random_instance
+        from armtable.planners.problem.instance import load_instance
 
         if self.kind == "paper":
             return paper_instance(self.name)
@@ -198,7 +198,7 @@ def _check_unique(names: list[str], source: str, key: str, what: str) -> None:
 
 
 def _parse_instance(item: Any, source: str, where: str, base: Path) -> list[InstanceRef]:
-    from planners.generator import PAPER_OBJECTS
+    from armtable.planners.problem.generator import PAPER_OBJECTS
 
     if isinstance(item, str):
         if item in PAPER_OBJECTS:
@@ -219,7 +219,7 @@ def _parse_instance(item: Any, source: str, where: str, base: Path) -> list[Inst
 
 
 def _file_instance(text: str, source: str, where: str, base: Path) -> InstanceRef:
-    from planners.instance import load_instance
+    from armtable.planners.problem.instance import load_instance
 
     path = Path(text).expanduser()
     path = path if path.is_absolute() else base / path
@@ -232,8 +232,8 @@ def _file_instance(text: str, source: str, where: str, base: Path) -> InstanceRe
 
 def _parse_agent(a: Fields) -> MethodSpec:
     """An ``agent:`` entry; the checkpoint is loaded here, so a bad one fails before any run."""
-    from agents.evaluate import IMPROVEMENTS, resolve_placement
-    from agents.policies import DECODES, resolve_planner
+    from armtable.agents.evaluate import IMPROVEMENTS, resolve_placement
+    from armtable.agents.policies import DECODES, resolve_planner
 
     spec = a.string("agent")
     try:
@@ -263,7 +263,7 @@ def _parse_agent(a: Fields) -> MethodSpec:
 
 
 def _parse_method(item: Any, source: str, where: str, time_limit: float) -> MethodSpec:
-    from planners.methods import ALL_METHODS, make_options, method_fields
+    from armtable.planners.methods.registry import ALL_METHODS, make_options, method_fields
 
     if isinstance(item, str):
         item = {"method": item}

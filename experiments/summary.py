@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from experiments.records import RunRecord
+from armtable.experiments.records import RunRecord
 
 __all__ = ["Summary", "SummaryCell", "summarize"]
 

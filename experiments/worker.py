@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from experiments.plan import RunSpec
-from experiments.records import RunRecord
-from experiments.suite import InstanceRef
+from armtable.experiments.plan import RunSpec
+from armtable.experiments.records import RunRecord
+from armtable.experiments.suite import InstanceRef
 
 __all__ = [
     "RunResult",
@@ -60,8 +60,8 @@ def warm_up() -> None:
     that the first run of a worker is not charged for it."""
     import numpy as np
 
-    from planners.generator import random_instance
-    from planners.solver import Solver, SolverOptions
+    from armtable.planners.methods.paper import Solver, SolverOptions
+    from armtable.planners.problem.generator import random_instance
 
     instance = random_instance(5, np.random.default_rng(0), name="warm-up")
     for method in ("gm", "rs_dm1"):
@@ -91,7 +91,7 @@ def record_solution(
 
     ``times`` has ``setup_time_s`` and ``search_time_s``; ``verify_time_s`` is added here.
     """
-    from planners.verify import verify_solution
+    from armtable.planners.verify import verify_solution
 
     common = {
         "calc_time_s": times["setup_time_s"] + times["search_time_s"],
@@ -121,15 +121,15 @@ def record_solution(
 
 
 @functools.lru_cache(maxsize=8)
-def _planner(spec: str):  # -> agents.policies.Planner; loaded once per worker
-    from agents.policies import resolve_planner
+def _planner(spec: str):  # -> armtable.agents.policies.Planner; loaded once per worker
+    from armtable.agents.policies import resolve_planner
 
     return resolve_planner(spec)
 
 
 def _execute_agent(spec: RunSpec) -> RunResult:
-    """An ``agent:`` run: :func:`agents.evaluate.solve_with` with the entry's placement and decoding."""
-    from agents.evaluate import solve_with
+    """An ``agent:`` run: :func:`armtable.agents.evaluate.solve_with` with the entry's placement and decoding."""
+    from armtable.agents.evaluate import solve_with
 
     try:
         warm_up()
@@ -150,7 +150,7 @@ def _execute_agent(spec: RunSpec) -> RunResult:
 
 def execute_run(spec: RunSpec, threads: int | None = None) -> RunResult:
     """Run ``spec``: build its instance, solve it, verify the solution; see the module docstring."""
-    from planners.methods import solve
+    from armtable.planners.methods.registry import solve
 
     set_threads(threads)
     if spec.is_agent:

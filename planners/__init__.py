@@ -1,29 +1,23 @@
-"""Planning for a 6-axis arm working with a 1-axis rotary table; no Gymnasium in here.
+"""Planning for a 6-axis arm working with a 1-axis rotary table; no Gymnasium, torch or argparse.
 
-Modules, from the bottom up:
+The layers, from the bottom up (each imports only those before it):
 
-- :mod:`planners.transforms` - rotations and rigid transforms, vectorised;
-- :mod:`planners.cell` - the cell model (arm, table, boxes) and the paper's default cell;
-- :mod:`planners.kinematics` - OPW forward and inverse kinematics over a batch axis;
-- :mod:`planners.collision` - batched separating-axis test, move checker, python-fcl backend;
-- :mod:`planners.candidates` - every configuration of every goal at every table angle;
-- :mod:`planners.instance`, :mod:`planners.fileio` - the instance format and safe file I/O;
-- :mod:`planners.generator` - the paper's objects and random objects from a seed;
-- :mod:`planners.ordering` - face clusters, 2-opt cluster order, LKH inside clusters;
-- :mod:`planners.urdf` - the cell as URDF.
+- :mod:`armtable.planners.cell` - transforms, the cell model, kinematics, collision, URDF;
+- :mod:`armtable.planners.problem` - instances, generators, candidate configurations;
+- :mod:`armtable.planners.ordering` - the paper's face clusters, LKH (elkai), tours, baselines;
+- :mod:`armtable.planners.search` - the layered graph (one builder), GM, DM, their kernels;
+- :mod:`armtable.planners.solution` - :class:`Solution`, the solution format, shared stats;
+- :mod:`armtable.planners.methods` - the method registry: Table II, ``joint``, the peers;
+- :mod:`armtable.planners.bound`, :mod:`armtable.planners.verify` - analysis: a lower bound on
+  T, and the one verifier of a solution;
+- :mod:`armtable.planners.fileio` - safe, atomic file I/O and the one-line input error.
 
 Units are SI throughout: metres, radians, seconds.
 """
 
-__all__ = [
-    "candidates",
-    "cell",
-    "collision",
-    "fileio",
-    "generator",
-    "instance",
-    "kinematics",
-    "ordering",
-    "transforms",
-    "urdf",
-]
+from armtable.planners.methods import make_options, solve
+from armtable.planners.problem import Instance
+from armtable.planners.solution import Solution
+from armtable.planners.verify import verify_solution
+
+__all__ = ["Instance", "Solution", "make_options", "solve", "verify_solution"]

@@ -9,7 +9,7 @@ form, format ``armtable-solution/1``) is valid for an instance when:
   goal's pose: within 1 mm and 0.5 degree, FK of the arm against the goal carried by the table
   (for a ``free_spin`` goal, the approach axis within 0.5 degree, any spin about it);
 - every move between consecutive rows is collision-free by python-fcl (not the planner's own
-  SAT), sampled at 1 degree as :mod:`planners.collision` defines;
+  SAT), sampled at 1 degree as :mod:`armtable.planners.cell.collision` defines;
 - ``working_time_s`` equals T recomputed from the path (eq. 1 with eq. 3).
 """
 
@@ -20,10 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from planners.collision import MOVE_STEP, FCLChecker
-from planners.instance import Instance
-from planners.kinematics import tcp_pose
-from planners.search import move_cost
+from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
+from armtable.planners.cell.kinematics import object_from_tcp
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import move_cost
+from armtable.planners.solution import SOLUTION_FORMAT
 
 __all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "verify_solution"]
 
@@ -31,7 +32,6 @@ __all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_
 POSITION_TOLERANCE = 1e-3
 #: TCP orientation tolerance at a goal (rad): 0.5 degree.
 ROTATION_TOLERANCE = float(np.deg2rad(0.5))
-_SOLUTION_FORMAT = "armtable-solution/1"
 
 
 @dataclass
@@ -56,8 +56,8 @@ def verify_solution(
     errors: list[str] = []
     if not isinstance(solution, dict):
         return Verdict(False, ["solution: expected a JSON object"])
-    if solution.get("format") != _SOLUTION_FORMAT:
-        errors.append(f"format: expected {_SOLUTION_FORMAT!r}, got {solution.get('format')!r}")
+    if solution.get("format") != SOLUTION_FORMAT:
+        errors.append(f"format: expected {SOLUTION_FORMAT!r}, got {solution.get('format')!r}")
     missing = [k for k in ("order", "path", "at_goal", "working_time_s") if k not in solution]
     if missing:
         return Verdict(False, [*errors, f"missing fields: {', '.join(missing)}"])
@@ -96,14 +96,14 @@ def verify_solution(
     poses = instance.goal_poses()
     goal_index = {gid: i for i, gid in enumerate(ids)}
     rows = path[at_goal]
-    world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, rows[:, 1:])
-    world_goal = cell.table.world_from_object(rows[:, 0]) @ poses[[goal_index[g] for g in order]]
-    pos_err = np.linalg.norm(world_tcp[:, :3, 3] - world_goal[:, :3, 3], axis=1)
-    rel = np.swapaxes(world_goal[:, :3, :3], -1, -2) @ world_tcp[:, :3, :3]
+    tcp = object_from_tcp(cell, rows)  # both in the workpiece frame
+    goal = poses[[goal_index[g] for g in order]]
+    pos_err = np.linalg.norm(tcp[:, :3, 3] - goal[:, :3, 3], axis=1)
+    rel = np.swapaxes(goal[:, :3, :3], -1, -2) @ tcp[:, :3, :3]
     ang_err = np.arccos(np.clip((np.trace(rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0))
     # A free-spin goal only fixes the approach axis (z).
     spin = instance.free_spin()[[goal_index[g] for g in order]]
-    z_err = np.arccos(np.clip(np.einsum("ki,ki->k", world_goal[:, :3, 2], world_tcp[:, :3, 2]), -1.0, 1.0))
+    z_err = np.arccos(np.clip(np.einsum("ki,ki->k", goal[:, :3, 2], tcp[:, :3, 2]), -1.0, 1.0))
     ang_err = np.where(spin, z_err, ang_err)
     for k in np.flatnonzero((pos_err > POSITION_TOLERANCE) | (ang_err > ROTATION_TOLERANCE)):
         errors.append(

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.cell import Cell, default_cell
-from planners.generator import paper_instance
-from planners.instance import Instance
+from armtable.planners.cell.model import Cell, default_cell
+from armtable.planners.problem.generator import paper_instance
+from armtable.planners.problem.instance import Instance
 
 
 @pytest.fixture(scope="session")

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.attention import AttentionConfig
-from agents.reinforce import ReinforceConfig, train_reinforce
-from planners.generator import random_instance
-from planners.instance import Instance
+from armtable.agents.attention import AttentionConfig
+from armtable.agents.reinforce import ReinforceConfig, train_reinforce
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import Instance
 
 #: A small model: the tests check behaviour, not quality.
 SMALL_MODEL = AttentionConfig(embed_dim=32, n_heads=4, n_layers=2, ff_dim=64)

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import torch
 
-from agents.attention import AttentionModel
-from agents.features import N_FEATURES, InstanceTensors, collate, instance_tensors
-from agents.reinforce import expert_order
+from armtable.agents.attention import AttentionModel
+from armtable.agents.baselines import expert_order
+from armtable.agents.batch import collate
+from armtable.agents.features import N_FEATURES, InstanceTensors, instance_tensors
 from tests.agents.conftest import SMALL_MODEL
 
 
@@ -104,7 +105,7 @@ def test_features_describe_the_instance(small_instances):
     assert np.allclose(item.distance, item.distance.T) and np.all(np.diag(item.distance) == 0)
     assert np.all(item.features[1:, 6:11].sum(1) == 1) and item.features[0, 11] == 1
     # Row 0 of the matrix is the cheapest move from home: never above the home move to any candidate.
-    from planners.solver import Solver, SolverOptions
+    from armtable.planners.methods.paper import Solver, SolverOptions
 
     graph = Solver(inst, SolverOptions(method="gm")).graph
     for g in range(inst.n_goals):

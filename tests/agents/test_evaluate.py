@@ -7,17 +7,18 @@ import json
 
 import pytest
 
-from agents.evaluate import evaluate, solve_with
-from agents.policies import ClusteredOrder, MatrixLKHOrder, NearestNeighbourOrder, load_agent
+from armtable.agents.baselines import ClusteredLKHOrder, MatrixLKHOrder, NearestNeighbourOrder
+from armtable.agents.evaluate import evaluate, solve_with
+from armtable.agents.policies import load_agent
 from armtable.cli import main
-from planners.instance import save_instance
-from planners.verify import path_working_time, verify_solution
+from armtable.planners.problem.instance import save_instance
+from armtable.planners.verify import path_working_time, verify_solution
 
 
 @pytest.fixture(scope="module")
 def results(pointer_run, small_instances, tmp_path_factory):
     out = tmp_path_factory.mktemp("eval") / "results.csv"
-    planners = [NearestNeighbourOrder(), ClusteredOrder(), MatrixLKHOrder(), load_agent(pointer_run)]
+    planners = [NearestNeighbourOrder(), ClusteredLKHOrder(), MatrixLKHOrder(), load_agent(pointer_run)]
     rows = evaluate(planners, small_instances, out, placements=("gm", "dm"), decodes=("greedy", "sample"),
                     samples=4, seed=3, progress=lambda msg: None)  # fmt: skip
     return out, rows
@@ -99,7 +100,7 @@ def test_bad_command_lines_are_one_line_errors(argv, pattern, tmp_path, capsys, 
 
 
 def test_a_planner_that_finds_no_cycle_is_a_row_with_its_reason(small_instances, tmp_path):
-    from agents.policies import Plan, Planner
+    from armtable.agents.policies import Plan, Planner
 
     class Stuck(Planner):
         name = "stuck"

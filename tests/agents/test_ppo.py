@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from sb3_contrib import MaskablePPO
 
-from agents.evaluate import solve_with
-from agents.policies import PPOOrderingAgent, PPOTableAngleAgent, load_agent
-from agents.ppo import PPOConfig, train_ppo
-from planners.verify import verify_solution
+from armtable.agents.evaluate import solve_with
+from armtable.agents.policies import PPOOrderingAgent, PPOTableAngleAgent, load_agent
+from armtable.agents.ppo import PPOConfig, train_ppo
+from armtable.planners.verify import verify_solution
 
 
 def _tiny(env: str, **changes) -> PPOConfig:
@@ -78,7 +78,7 @@ def test_bad_configs_are_refused():
 
 
 def test_an_object_larger_than_the_policy_observation_is_a_clear_error(order_run):
-    from planners.generator import random_instance
+    from armtable.planners.problem.generator import random_instance
 
     agent = load_agent(order_run)
     big = random_instance(10, np.random.default_rng(3), name="big")

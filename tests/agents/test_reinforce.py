@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 import torch
 
-from agents.attention import AttentionConfig
-from agents.features import collate, instance_tensors
-from agents.reinforce import load_attention, train_reinforce
-from envs.generator import RandomInstanceGenerator
+from armtable.agents.attention import AttentionConfig
+from armtable.agents.batch import collate
+from armtable.agents.features import instance_tensors
+from armtable.agents.reinforce import load_attention, train_reinforce
+from armtable.envs.generator import RandomInstanceGenerator
 from tests.agents.conftest import tiny_config
 
 

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from envs.generator import RandomInstanceGenerator
-from planners.generator import random_instance
-from planners.instance import Instance
-from planners.search import SearchGraph, SearchResult
-from planners.solver import Solver, SolverOptions
+from armtable.envs.generator import RandomInstanceGenerator
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import SearchGraph, SearchResult
 
 
 @dataclass

@@ -10,9 +10,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import envs
-from envs.goal_ordering import GoalOrderingEnv
-from envs.table_angle import TableAngleEnv
+import armtable.envs as envs
+from armtable.envs.goal_ordering import GoalOrderingEnv
+from armtable.envs.table_angle import TableAngleEnv
 
 CLASSES = {"armtable/GoalOrdering-v0": GoalOrderingEnv, "armtable/TableAngle-v0": TableAngleEnv}
 #: Small settings per env, to keep the checkers quick.
@@ -34,7 +34,7 @@ def test_both_ids_registered_with_string_entry_points():
 
 @pytest.mark.parametrize("env_id", sorted(CLASSES))
 def test_make_with_module_prefix(env_id, pool):
-    env = gym.make(f"envs:{env_id}", generator=pool, max_goals=8, **SMALL[env_id])
+    env = gym.make(f"armtable.envs:{env_id}", generator=pool, max_goals=8, **SMALL[env_id])
     assert isinstance(env.unwrapped, CLASSES[env_id])
     assert env.spec.max_episode_steps == envs.MAX_EPISODE_STEPS
     obs, _info = env.reset(seed=0)

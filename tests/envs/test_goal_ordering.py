@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.generator import FixedInstanceGenerator
-from envs.goal_ordering import GoalOrderingEnv
-from envs.reward import failure_penalty
-from planners.generator import random_instance
-from planners.instance import Instance
-from planners.search import greedy_search, move_cost
-from planners.solver import Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.envs.generator import FixedInstanceGenerator
+from armtable.envs.goal_ordering import GoalOrderingEnv
+from armtable.envs.reward import failure_penalty
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import greedy_search, move_cost
+from armtable.planners.verify import verify_solution
 
 
 def replay(env: GoalOrderingEnv, instance: Instance, order: list[int]) -> tuple[list[float], dict]:

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.generator import RandomInstanceGenerator
-from envs.goal_ordering import GoalOrderingEnv
-from envs.reward import failure_penalty
-from envs.table_angle import TableAngleEnv
-from planners.instance import Instance
-from planners.verify import verify_solution
+from armtable.envs.generator import RandomInstanceGenerator
+from armtable.envs.goal_ordering import GoalOrderingEnv
+from armtable.envs.reward import failure_penalty
+from armtable.envs.table_angle import TableAngleEnv
+from armtable.planners.problem.instance import Instance
+from armtable.planners.verify import verify_solution
 
 
 def random_rollouts(env, n_episodes: int, seed: int, masked_choice, *, fcl_checks: int = 3) -> dict[str, int]:

@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.generator import ClusteredOrder, FixedInstanceGenerator
-from envs.reward import failure_penalty
-from envs.table_angle import TableAngleEnv
-from planners.instance import Instance
-from planners.search import HOME, move_cost
-from planners.solver import Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.envs.generator import ClusteredOrder, FixedInstanceGenerator
+from armtable.envs.reward import failure_penalty
+from armtable.envs.table_angle import TableAngleEnv
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import HOME, move_cost
+from armtable.planners.verify import verify_solution
 
 
 def max_rank(case) -> int:
@@ -22,7 +21,7 @@ def test_default_order_is_the_solvers_first_order(dm_case):
     env = TableAngleEnv(generator=FixedInstanceGenerator([dm_case.instance]))
     env.reset(seed=0)
     assert env.order.tolist() == dm_case.order  # what Solver.solve() evaluates first
-    assert ClusteredOrder()(Solver(dm_case.instance, SolverOptions(method="gm"))).tolist() == dm_case.order
+    assert ClusteredOrder()(dm_case.instance).tolist() == dm_case.order
 
 
 def test_dm_vertices_recover_dm_time(dm_case):

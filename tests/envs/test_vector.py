@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
-import envs
+import armtable.envs as envs
 
 SMALL = {"armtable/GoalOrdering-v0": {}, "armtable/TableAngle-v0": {"max_branches": 2}}
 

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from envs.generator import FixedInstanceGenerator
-from envs.goal_ordering import GoalOrderingEnv
-from envs.table_angle import TableAngleEnv
-from envs.viewer import CellViewer, animate_solution, solution_frames
-from planners.search import move_cost
+from armtable.envs.generator import FixedInstanceGenerator
+from armtable.envs.goal_ordering import GoalOrderingEnv
+from armtable.envs.table_angle import TableAngleEnv
+from armtable.envs.viewer import CellViewer, animate_solution, solution_frames
+from armtable.planners.search import move_cost
 
 
 @pytest.fixture(scope="module")

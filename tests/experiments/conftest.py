@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from experiments.runner import run_suite
+from armtable.experiments.runner import run_suite
 
 TINY_SUITE = """\
 name: tiny

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from experiments.records import read_results
-from experiments.runner import run_suite
-from planners.fileio import read_json
+from armtable.experiments.records import read_results
+from armtable.experiments.runner import run_suite
+from armtable.planners.fileio import read_json
 
 pytest.importorskip("ray", reason="ray is not installed (pip install 'armtable[ray]')")
 

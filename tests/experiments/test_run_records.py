@@ -6,11 +6,11 @@ import copy
 
 import pytest
 
-from experiments.plan import RunSpec, make_run_id
-from experiments.records import RunRecord
-from experiments.suite import InstanceRef
-from experiments.worker import record_solution
-from planners.solver import Solver
+from armtable.experiments.plan import RunSpec, make_run_id
+from armtable.experiments.records import RunRecord
+from armtable.experiments.suite import InstanceRef
+from armtable.experiments.worker import record_solution
+from armtable.planners.methods.paper import Solver
 
 
 @pytest.fixture(scope="module")

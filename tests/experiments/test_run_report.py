@@ -7,11 +7,11 @@ import struct
 
 import pytest
 
-from experiments.cli import register
-from experiments.findings import paper_findings
-from experiments.records import RunRecord, read_results, write_results
-from experiments.report import build_report
-from experiments.summary import summarize
+from armtable.cli.experiments import register
+from armtable.experiments.findings import paper_findings
+from armtable.experiments.records import RunRecord, read_results, write_results
+from armtable.experiments.report import build_report
+from armtable.experiments.summary import summarize
 
 FIGURES = ("fig6_working_time.png", "fig7_calc_time.png", "scaling_calc_time.png")
 
@@ -105,7 +105,7 @@ def test_failed_rows_are_listed_and_not_averaged(tmp_path):
     ],
 )
 def test_a_bad_results_csv_is_an_input_error(tmp_path, text, where):
-    from planners.fileio import InputError
+    from armtable.planners.fileio import InputError
 
     path = tmp_path / "results.csv"
     if text is None:

@@ -10,13 +10,13 @@ import sys
 
 import pytest
 
-from experiments.cli import register
-from experiments.records import CSV_COLUMNS, read_results
-from experiments.runner import Runner, RunnerOptions
-from experiments.suite import InstanceRef
-from planners.fileio import InputError, read_json
-from planners.instance import load_instance
-from planners.verify import verify_solution
+from armtable.cli.experiments import register
+from armtable.experiments.records import CSV_COLUMNS, read_results
+from armtable.experiments.runner import Runner, RunnerOptions
+from armtable.experiments.suite import InstanceRef
+from armtable.planners.fileio import InputError, read_json
+from armtable.planners.problem.instance import load_instance
+from armtable.planners.verify import verify_solution
 
 
 def test_tiny_suite_end_to_end(local_run):
@@ -156,7 +156,7 @@ def test_cli_handlers_raise_input_errors_and_the_cli_prints_one_line(tmp_path, t
 
 
 def test_a_second_runner_on_the_same_folder_is_refused(tmp_path, tiny_suite):
-    from experiments.store import RunStore
+    from armtable.experiments.store import RunStore
 
     store = RunStore(tmp_path / "out")
     store.lock()

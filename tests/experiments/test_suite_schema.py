@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from experiments.plan import make_run_id, plan_runs
-from experiments.suite import InstanceRef, load_suite
-from planners.fileio import InputError
+from armtable.experiments.plan import make_run_id, plan_runs
+from armtable.experiments.suite import InstanceRef, load_suite
+from armtable.planners.fileio import InputError
 
 
 def _load(tmp_path, text: str):
@@ -33,7 +33,7 @@ def test_builtin_suites_load():
 
 
 def test_a_user_suite_with_every_kind_of_entry(tmp_path, obj1):
-    from planners.instance import save_instance
+    from armtable.planners.problem.instance import save_instance
 
     save_instance(obj1, tmp_path / "mine.json")
     suite = _load(tmp_path, """\
@@ -133,7 +133,7 @@ def test_joint_and_peer_options_are_checked_by_their_own_fields(tmp_path):
 
 
 def test_every_solver_option_but_method_and_seed_can_be_set(tmp_path):
-    from planners.methods import method_fields
+    from armtable.planners.methods.registry import method_fields
 
     names = set(method_fields("gm"))
     assert {"time_limit", "one_branch", "max_orders"} <= names and not {"method", "seed"} & names

@@ -7,10 +7,10 @@ import itertools
 import numpy as np
 import pytest
 
-from planners.bound import goal_distance_matrix, held_karp_bound, lower_bound, tour_length
-from planners.candidates import goal_candidates, table_angles
-from planners.generator import random_instance
-from planners.search import SearchGraph, dijkstra_search, move_cost
+from armtable.planners.bound import goal_distance_matrix, held_karp_bound, lower_bound, tour_length
+from armtable.planners.problem.candidates import goal_candidates, table_angles
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import SearchGraph, dijkstra_search, move_cost
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.collision import (
+from armtable.planners.cell.collision import (
     MOVE_STEP,
     Boxes,
     CellBoxes,
@@ -17,7 +17,7 @@ from planners.collision import (
     pairs_overlap,
     sample_moves,
 )
-from planners.transforms import random_rotations
+from armtable.planners.cell.transforms import random_rotations
 
 
 def random_pairs(n: int, rng: np.random.Generator) -> tuple[Boxes, Boxes]:

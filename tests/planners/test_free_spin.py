@@ -8,14 +8,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planners.candidates import goal_candidates, table_angles
-from planners.fileio import InputError
-from planners.generator import random_instance
-from planners.instance import Instance
-from planners.kinematics import tcp_pose
-from planners.search import SearchGraph, dijkstra_search
-from planners.solver import Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.planners.cell.kinematics import tcp_pose
+from armtable.planners.fileio import InputError
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.candidates import goal_candidates, table_angles
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import SearchGraph, dijkstra_search
+from armtable.planners.verify import verify_solution
 
 
 @pytest.fixture(scope="module")

@@ -7,12 +7,12 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from planners.candidates import goal_candidates, table_angles
-from planners.cell import HOME_TCP_POSITION, TOOL_DOWN
-from planners.collision import configurations_collide
-from planners.generator import PAPER_OBJECTS, face_goal_rotation, paper_instance, random_instance
-from planners.instance import FACES
-from planners.kinematics import tcp_pose
+from armtable.planners.cell.collision import configurations_collide
+from armtable.planners.cell.kinematics import tcp_pose
+from armtable.planners.cell.model import HOME_TCP_POSITION, TOOL_DOWN
+from armtable.planners.problem.candidates import goal_candidates, table_angles
+from armtable.planners.problem.generator import PAPER_OBJECTS, face_goal_rotation, paper_instance, random_instance
+from armtable.planners.problem.instance import FACES
 
 
 def test_same_seed_same_instance_and_different_seeds_differ():
@@ -72,7 +72,7 @@ def test_random_spin_keeps_approach_axis():
 
 def test_generate_random_count_spreads_n_and_matches_the_library(tmp_path, capsys):
     from armtable.cli import main
-    from planners.instance import load_instance
+    from armtable.planners.problem.instance import load_instance
 
     argv = ["generate", "random", "--goals", "5", "9", "--count", "3", "--seed", "40", "--out", str(tmp_path)]
     assert main(argv) == 0

@@ -10,11 +10,11 @@ import pytest
 
 pytest.importorskip("ortools")
 
-from planners.generator import random_instance
-from planners.gtsp import COST_SCALE, solve_gtsp
-from planners.search import HOME
-from planners.solver import Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.planners.methods.gtsp import COST_SCALE, solve_gtsp
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import HOME
+from armtable.planners.verify import verify_solution
 
 
 @pytest.fixture(scope="module")
@@ -133,12 +133,12 @@ def test_bad_arguments(small, kwargs):
 
 
 def test_gtsp_options_mirror_the_solver_keywords():
-    """planners.methods.GtspOptions restates solve_gtsp's keywords: the same names and defaults."""
+    """GtspOptions restates solve_gtsp's keywords: the same names and defaults."""
     import dataclasses
     import inspect
 
-    from planners.gtsp import solve_gtsp
-    from planners.methods import GtspOptions
+    from armtable.planners.methods.gtsp import GtspOptions, solve_gtsp
 
-    keywords = {k: p.default for k, p in inspect.signature(solve_gtsp).parameters.items() if p.kind is p.KEYWORD_ONLY}
+    params = inspect.signature(solve_gtsp).parameters.items()
+    keywords = {k: p.default for k, p in params if p.kind is p.KEYWORD_ONLY and k != "graph"}  # graph: not an option
     assert {f.name: f.default for f in dataclasses.fields(GtspOptions)} == keywords

@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from planners.fileio import InputError
-from planners.instance import Instance, load_instance, save_instance
+from armtable.planners.fileio import InputError
+from armtable.planners.problem.instance import Instance, load_instance, save_instance
 
 
 def test_round_trip(obj1, tmp_path):

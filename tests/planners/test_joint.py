@@ -8,11 +8,19 @@ import itertools
 import numpy as np
 import pytest
 
-from planners.generator import random_instance
-from planners.joint import JointOptimizer, JointOptions, OrderTables, _apply, _moves, configuration_tour, double_bridge
-from planners.peers import solve_robotsp
-from planners.search import HOME, move_cost
-from planners.verify import verify_solution
+from armtable.planners.methods.joint import (
+    JointOptimizer,
+    JointOptions,
+    OrderTables,
+    _apply,
+    _moves,
+    configuration_tour,
+    double_bridge,
+)
+from armtable.planners.methods.robotsp import solve_robotsp
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import HOME, move_cost
+from armtable.planners.verify import verify_solution
 
 
 @pytest.fixture(scope="module")
@@ -83,8 +91,8 @@ def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     assert sol.feasible
     assert sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
     # The second start: LKH on the cheapest-move matrix, placed by DM; joint never ends above it.
-    from planners.bound import goal_distance_matrix
-    from planners.ordering import matrix_tour_order
+    from armtable.planners.ordering import matrix_tour_order
+    from armtable.planners.search.matrix import goal_distance_matrix
 
     opt = JointOptimizer(inst, JointOptions(start_method="gm"))
     matrix_order = [int(g) for g in matrix_tour_order(goal_distance_matrix(opt.graph))]
@@ -113,7 +121,7 @@ def test_cli_joint_is_reproducible_with_max_kicks(inst, tmp_path):
     import json
 
     from armtable.cli import main
-    from planners.instance import save_instance
+    from armtable.planners.problem.instance import save_instance
 
     path = save_instance(inst, tmp_path / "eight.json")
     runs = []
@@ -131,7 +139,7 @@ def test_cli_joint_is_reproducible_with_max_kicks(inst, tmp_path):
 
 
 def test_ctrl_c_keeps_the_best_so_far(inst, monkeypatch):
-    import planners.joint as joint
+    import armtable.planners.methods.joint as joint
 
     real, calls = joint.configuration_tour, []
 

@@ -7,8 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planners.cell import default_cell, vs6577
-from planners.kinematics import (
+from armtable.planners.cell.kinematics import (
     arm_link_frames,
     branch_count,
     flange_pose,
@@ -16,7 +15,8 @@ from planners.kinematics import (
     object_goal_to_base_flange,
     tcp_pose,
 )
-from planners.transforms import invert_transform
+from armtable.planners.cell.model import default_cell, vs6577
+from armtable.planners.cell.transforms import invert_transform
 
 ARMS = {
     "vs6556": default_cell().arm,
@@ -128,7 +128,7 @@ def test_link_frames_chain(cell, rng):
 
 
 def test_random_rotations_are_rotations_and_spread(rng):
-    from planners.transforms import check_rotation, random_rotations
+    from armtable.planners.cell.transforms import check_rotation, random_rotations
 
     R = random_rotations(2000, rng)
     for r in R[:50]:

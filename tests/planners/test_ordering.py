@@ -1,4 +1,4 @@
-"""Tests for planners.ordering (clustered goal ordering, Gueta et al. IV-A).
+"""Tests for armtable.planners.ordering (clustered goal ordering, Gueta et al. IV-A).
 
 Expected values come from brute force or from properties of the rules;
 nothing is a recorded output of the code under test.
@@ -11,11 +11,11 @@ import itertools
 import numpy as np
 import pytest
 
-from planners import ordering
-from planners.ordering import (
+from armtable.planners.ordering import (
     cluster_by_face,
     clustered_order,
     connecting_goals,
+    lkh,
     nearest_neighbour_order,
     open_path,
     order_clusters,
@@ -191,7 +191,7 @@ def test_fixed_endpoints_repair_bound():
         pts = rng.random((m, 3))
         path = [int(v) for v in rng.permutation(m)]
         first, last = (int(v) for v in rng.choice(m, size=2, replace=False))
-        fixed = ordering._fixed_endpoints(path, first, last)
+        fixed = lkh._fixed_endpoints(path, first, last)
         assert sorted(fixed) == list(range(m))
         assert (fixed[0], fixed[-1]) == (first, last)
         dmax = max(_dist(a, b) for a in pts for b in pts)
@@ -556,7 +556,7 @@ def test_nearest_neighbour_order_is_greedy():
 def test_tour_order_is_an_optimal_closed_tour_on_small_sets(seed):
     from itertools import permutations
 
-    from planners.ordering import tour_order
+    from armtable.planners.ordering import tour_order
 
     rng = np.random.default_rng(seed)
     n = int(rng.integers(3, 8))
@@ -568,7 +568,7 @@ def test_tour_order_is_an_optimal_closed_tour_on_small_sets(seed):
 
 
 def test_two_opt_matrix_reaches_a_local_optimum_never_longer_than_its_start():
-    from planners.ordering import two_opt_matrix
+    from armtable.planners.ordering import two_opt_matrix
 
     rng = np.random.default_rng(5)
     pts = rng.uniform(size=(12, 2))

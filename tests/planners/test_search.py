@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.candidates import goal_candidates, table_angles
-from planners.generator import random_instance
-from planners.search import HOME, SearchGraph, dijkstra_search, greedy_search, move_cost
+from armtable.planners.problem.candidates import goal_candidates, table_angles
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import HOME, SearchGraph, dijkstra_search, greedy_search, move_cost
 
 
 def make_graph(instance, step_deg: float) -> SearchGraph:
@@ -121,7 +121,7 @@ def test_verdict_cache_checks_each_move_once(small):
 
 
 def test_min_plus_kernels_equal_numpy():
-    from planners.search_kernel import min_plus_backward, min_plus_forward
+    from armtable.planners.search.kernels import min_plus_backward, min_plus_forward
 
     rng = np.random.default_rng(0)
     w = rng.random((37, 53))

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from armtable.cli import main
-from planners.collision import moves_collide
-from planners.generator import random_instance
-from planners.instance import save_instance
-from planners.search import greedy_search
-from planners.solver import METHODS, Solver, SolverOptions
-from planners.verify import path_working_time, verify_solution
+from armtable.planners.cell.collision import moves_collide
+from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.problem.instance import save_instance
+from armtable.planners.search import greedy_search
+from armtable.planners.verify import path_working_time, verify_solution
 
 
 @pytest.fixture(scope="module")
@@ -158,7 +158,8 @@ def test_cli_solve_verify_and_exit_codes(inst, tmp_path, monkeypatch, capsys):
     assert main(["verify", str(path), str(bad), "--no-collision"]) == 1
     assert main(["solve", str(path), "--method", "nope", "--out", str(out)]) == 2
     # With every move colliding there is no path: exit 3, naming the moves, nothing written.
-    monkeypatch.setattr("planners.search.moves_collide", lambda cell, qa, qb, **kw: np.ones(len(qa), dtype=bool))
+    always = lambda cell, qa, qb, **kw: np.ones(len(qa), bool)  # noqa: E731
+    monkeypatch.setattr("armtable.planners.search.graph.moves_collide", always)
     none = tmp_path / "none.json"
     capsys.readouterr()
     assert main(["solve", str(path), "--method", "dm", "--max-orders", "2", "--quiet", "--out", str(none)]) == 3

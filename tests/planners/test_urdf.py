@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 import yourdfpy
 
-import planners.urdf
-from planners.cell import ARM_LINKS, Box, Cell, default_cell
-from planners.collision import CellBoxes
-from planners.kinematics import arm_link_frames
-from planners.transforms import rot_x, rot_y, rot_z
-from planners.urdf import EFFORT_PLACEHOLDER, URDF_LINKS, cell_to_urdf, matrix_to_rpy, write_urdf
+import armtable.planners.cell.urdf
+from armtable.planners.cell.collision import CellBoxes
+from armtable.planners.cell.kinematics import arm_link_frames
+from armtable.planners.cell.model import ARM_LINKS, Box, Cell, default_cell
+from armtable.planners.cell.transforms import rot_x, rot_y, rot_z
+from armtable.planners.cell.urdf import EFFORT_PLACEHOLDER, URDF_LINKS, cell_to_urdf, matrix_to_rpy, write_urdf
 
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
 N_CONFIGS = 200
@@ -197,12 +197,12 @@ def test_origins_follow_the_kinematics_convention(monkeypatch: pytest.MonkeyPatc
     """The joint origins are read off arm_link_frames: a different offset convention is followed."""
     cell = CELLS["shifted"]
     offsets = np.asarray(cell.arm.opw.offsets)
-    real = planners.urdf.arm_link_frames
+    real = armtable.planners.cell.urdf.arm_link_frames
 
     def flipped(arm, q):  # opw_angle = q + offset instead of q - offset
         return real(arm, np.asarray(q) + 2.0 * np.asarray(arm.opw.offsets))
 
-    monkeypatch.setattr(planners.urdf, "arm_link_frames", flipped)
+    monkeypatch.setattr(armtable.planners.cell.urdf, "arm_link_frames", flipped)
     urdf = _load(cell_to_urdf(cell))
     for q in _random_configs(cell, 20, seed=4):
         _set(urdf, q)
@@ -214,14 +214,14 @@ def test_origins_follow_the_kinematics_convention(monkeypatch: pytest.MonkeyPatc
 
 
 def test_non_revolute_kinematics_is_rejected(monkeypatch: pytest.MonkeyPatch) -> None:
-    real = planners.urdf.arm_link_frames
+    real = armtable.planners.cell.urdf.arm_link_frames
 
     def sliding(arm, q):  # joint 3 also slides along x: no revolute joint
         frames = real(arm, q).copy()
         frames[..., 3:, 0, 3] += 0.1 * np.asarray(q)[..., 2, None]
         return frames
 
-    monkeypatch.setattr(planners.urdf, "arm_link_frames", sliding)
+    monkeypatch.setattr(armtable.planners.cell.urdf, "arm_link_frames", sliding)
     with pytest.raises(RuntimeError, match="joint_3"):
         cell_to_urdf(default_cell())
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.generator import random_instance
-from planners.search import HOME, VIA
-from planners.solver import Solution, Solver, SolverOptions
-from planners.verify import verify_solution
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import HOME, VIA
+from armtable.planners.solution import Solution
+from armtable.planners.verify import verify_solution
 
 
 def test_a_blocked_move_is_routed_through_a_via_point():
@@ -25,7 +26,8 @@ def test_a_blocked_move_is_routed_through_a_via_point():
     via_row = result.path[3]
     np.testing.assert_allclose(via_row[1:], inst.home[1:])
     # The solution with its via row verifies independently.
-    sol = Solution(inst, "dm", order, result.path, result.working_time, 0.0, {}, {}, result.stages)
+    sol = Solution(instance=inst, method="dm", order=order, path=result.path, working_time=result.working_time,
+                   calc_time=0.0, settings={}, stages=result.stages)
     data = sol.to_dict()
     assert data["at_goal"] == [1, 2, 4, 5, 6]
     assert len(data["path"]) == inst.n_goals + 3

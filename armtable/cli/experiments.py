@@ -1,4 +1,4 @@
-"""The ``experiments`` subcommand: ``run`` a suite into a folder, ``report`` a folder again.
+"""The ``armtable.experiments`` subcommand: ``run`` a suite into a folder, ``report`` a folder again.
 
 ::
 
@@ -6,7 +6,7 @@
     armtable experiments report DIR
 
 ``SUITE`` is a built-in suite name (``paper``, ``learning``) or a suite YAML file. Handlers
-raise :class:`planners.fileio.InputError` for bad input (the caller prints one line, exits 2)
+raise :class:`armtable.planners.fileio.InputError` for bad input (the caller prints one line, exits 2)
 and let ``KeyboardInterrupt`` through after keeping every finished run. ``run`` returns 0 when
 every run gave a valid solution and 1 when some failed (their errors are in results.csv).
 
@@ -19,7 +19,7 @@ import argparse
 import dataclasses
 import sys
 
-from planners.fileio import InputError
+from armtable.planners.fileio import InputError
 
 __all__ = ["register"]
 
@@ -35,8 +35,8 @@ def _positive_int(text: str) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from experiments.records import read_results
-    from experiments.runner import Runner, RunnerOptions
+    from armtable.experiments.records import read_results
+    from armtable.experiments.runner import Runner, RunnerOptions
 
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
@@ -51,7 +51,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from experiments.report import build_report
+    from armtable.experiments.report import build_report
 
     print(build_report(args.dir), file=sys.stderr)
     return 0

@@ -1,4 +1,4 @@
-"""Numba kernels of the layered-graph recursion (the hot loop of DM, :mod:`planners.search`).
+"""Numba kernels of the layered-graph recursion (the hot loop of DM, :mod:`armtable.planners.search`).
 
 Both are a min-plus product of a vector with a ``(V_a, V_b)`` weight matrix, without the
 ``(V_a, V_b)`` temporaries that NumPy's broadcasting would allocate; ``inf`` marks an unusable

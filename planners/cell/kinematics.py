@@ -18,14 +18,15 @@ from itertools import product
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planners.cell import ARM_LINKS, ArmModel, Cell
-from planners.transforms import invert_transform, rot_y, rot_z, transform, translation
+from armtable.planners.cell.model import ARM_LINKS, ArmModel, Cell
+from armtable.planners.cell.transforms import invert_transform, rot_y, rot_z, transform, translation
 
 __all__ = [
     "arm_link_frames",
     "branch_count",
     "flange_pose",
     "inverse_kinematics",
+    "object_from_tcp",
     "object_goal_to_base_flange",
     "tcp_pose",
 ]
@@ -200,3 +201,14 @@ def object_goal_to_base_flange(cell: Cell, object_from_tcp: ArrayLike, theta0: A
     world_from_object = cell.table.world_from_object(theta0)
     tcp_from_flange = translation([0.0, 0.0, -cell.arm.tool_length])
     return base_from_world @ world_from_object @ object_from_tcp @ tcp_from_flange
+
+
+def object_from_tcp(cell: Cell, q: ArrayLike) -> np.ndarray:
+    """``(..., 4, 4)`` TCP poses in the workpiece frame for configurations ``q`` ``(..., 7)``.
+
+    ``q`` is the table angle then joints 1..6 (rad); the workpiece turns with the table, so this
+    is where on the workpiece the tool is - the frame goal poses are given in.
+    """
+    q = np.asarray(q, dtype=float)
+    world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, q[..., 1:])
+    return invert_transform(cell.table.world_from_object(q[..., 0])) @ world_tcp

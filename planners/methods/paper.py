@@ -2,9 +2,9 @@
 
 1. Goals are clustered by workpiece face; the clusters are ordered by 2-opt on their mean
    vectors (the reference TSP); consecutive clusters are connected by the mean-vector rule;
-   goals inside a cluster are ordered by LKH with fixed end points (:mod:`planners.ordering`).
+   goals inside a cluster are ordered by LKH with fixed end points (:mod:`armtable.planners.ordering`).
 2. For that order, the configurations are found by one of the six methods of Table II
-   (:data:`METHODS`) over the layered graph (:mod:`planners.search`).
+   (:data:`METHODS`) over the layered graph (:mod:`armtable.planners.search`).
 3. New cluster orders are proposed by 2-opt (segment reversals of the cluster sequence) and
    scored by their true working time T; the first improving one is taken and its
    neighbourhood searched in turn, until no neighbour improves or the calculation-time limit is
@@ -16,34 +16,30 @@ keeps the best solution so far.
 
 from __future__ import annotations
 
-import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
-from planners.candidates import goal_candidates, table_angles
-from planners.instance import Instance
-from planners.kinematics import tcp_pose
-from planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
-from planners.search import HOME, VIA, SearchGraph, SearchResult, dijkstra_search, greedy_search
-from planners.transforms import invert_transform
+from armtable.planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
+from armtable.planners.problem.candidates import FINE_STEP
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import (
+    HOME,
+    SPIN_STEP,
+    VIA,
+    SearchGraph,
+    SearchResult,
+    build_graph,
+    dijkstra_search,
+    greedy_search,
+)
+from armtable.planners.solution import Solution, SolveStats
 
-__all__ = [
-    "METHODS",
-    "SOLUTION_FORMAT",
-    "MethodSettings",
-    "Solution",
-    "Solver",
-    "SolverOptions",
-    "home_position_in_object",
-    "stderr_progress",
-]
-
-SOLUTION_FORMAT = "armtable-solution/1"
+__all__ = ["METHODS", "MethodSettings", "Solver", "SolverOptions"]
 
 
 @dataclass(frozen=True)
@@ -68,12 +64,12 @@ class MethodSettings:
 _DEG = np.pi / 180.0
 #: The paper's six methods (Table II).
 METHODS: dict[str, MethodSettings] = {
-    "gm": MethodSettings("gm", "gm", 5 * _DEG),
-    "dm": MethodSettings("dm", "dm", 5 * _DEG),
-    "rs_gm1": MethodSettings("rs_gm1", "gm", 5 * _DEG, rough_step=30 * _DEG, window=90 * _DEG),
-    "rs_dm1": MethodSettings("rs_dm1", "dm", 5 * _DEG, rough_step=30 * _DEG, window=90 * _DEG),
-    "rs_gm2": MethodSettings("rs_gm2", "gm", 5 * _DEG, rough_step=60 * _DEG, window=90 * _DEG),
-    "rs_dm2": MethodSettings("rs_dm2", "dm", 5 * _DEG, rough_step=60 * _DEG, window=90 * _DEG),
+    "gm": MethodSettings("gm", "gm", FINE_STEP),
+    "dm": MethodSettings("dm", "dm", FINE_STEP),
+    "rs_gm1": MethodSettings("rs_gm1", "gm", FINE_STEP, rough_step=30 * _DEG, window=90 * _DEG),
+    "rs_dm1": MethodSettings("rs_dm1", "dm", FINE_STEP, rough_step=30 * _DEG, window=90 * _DEG),
+    "rs_gm2": MethodSettings("rs_gm2", "gm", FINE_STEP, rough_step=60 * _DEG, window=90 * _DEG),
+    "rs_dm2": MethodSettings("rs_dm2", "dm", FINE_STEP, rough_step=60 * _DEG, window=90 * _DEG),
 }
 
 
@@ -98,7 +94,7 @@ class SolverOptions:
     one_branch: bool = False
     seed: int = 0
     max_orders: int | None = None
-    spin_step: float = float(np.deg2rad(90.0))
+    spin_step: float = SPIN_STEP
     via_points: bool = True
 
     def __post_init__(self) -> None:
@@ -110,58 +106,6 @@ class SolverOptions:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
 
 
-@dataclass
-class Solution:
-    """A solved instance: the order (goal indices), the path ``(N + 2 + vias, 7)`` and statistics.
-
-    ``stages`` gives the goal index of every path row (``HOME``, goals, ``VIA``) when the path
-    has via points; None means rows 1..N are the goals of ``order``.
-    """
-
-    instance: Instance
-    method: str
-    order: list[int] | None
-    path: np.ndarray | None
-    working_time: float
-    calc_time: float
-    settings: dict[str, Any]
-    stats: dict[str, Any] = field(default_factory=dict)
-    stages: list[int] | None = None
-
-    @property
-    def feasible(self) -> bool:
-        return self.path is not None
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON form, format ``armtable-solution/1`` (radians, seconds)."""
-        if self.path is None or self.order is None:
-            raise ValueError("no feasible solution to write")
-        ids = self.instance.goal_ids()
-        return {
-            "format": SOLUTION_FORMAT,
-            "instance": self.instance.name,
-            "method": self.method,
-            "order": [ids[i] for i in self.order],
-            "path": [[float(x) for x in row] for row in self.path],
-            "at_goal": (
-                [r for r, goal in enumerate(self.stages) if goal >= 0]
-                if self.stages is not None
-                else list(range(1, len(self.order) + 1))
-            ),
-            "working_time_s": float(self.working_time),
-            "calc_time_s": float(self.calc_time),
-            "settings": self.settings,
-            "stats": self.stats,
-        }
-
-
-def home_position_in_object(instance: Instance) -> np.ndarray:
-    """The home TCP position ``(3,)`` in the workpiece frame at the home table angle (m)."""
-    cell, home = instance.cell, np.asarray(instance.home)
-    world_tcp = cell.arm.world_from_base @ tcp_pose(cell.arm, home[1:])
-    return (invert_transform(cell.table.world_from_object(home[0])) @ world_tcp)[:3, 3]
-
-
 class Solver:
     """The pipeline of the module docstring for one instance.
 
@@ -169,16 +113,23 @@ class Solver:
     the method's fine grid, and shared by every order; so are the collision verdicts.
     """
 
-    def __init__(self, instance: Instance, options: SolverOptions | None = None) -> None:
+    def __init__(
+        self, instance: Instance, options: SolverOptions | None = None, graph: SearchGraph | None = None
+    ) -> None:
+        """``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` on
+        the fine 5-degree grid with the same ``spin_step`` (None: built here)."""
         self.instance = instance
         self.options = options or SolverOptions()
         self.method = METHODS[self.options.method]
-        cell = instance.cell
-        self.angles = table_angles(cell.table.lower, cell.table.upper, self.method.step)
-        self.candidates = goal_candidates(cell, instance.goal_poses(), self.angles)
-        self.graph = SearchGraph(
-            cell, np.asarray(instance.home), self.candidates, instance.free_spin(), self.options.spin_step
-        )
+        if graph is None:
+            graph = build_graph(instance, self.method.step, self.options.spin_step)
+        elif not np.allclose(np.diff(graph.candidates.angles[:2]), self.method.step) or (
+            graph.spin_step != self.options.spin_step
+        ):
+            raise ValueError("the graph was built with another table step or spin step than the method's")
+        self.graph = graph
+        self.candidates = graph.candidates
+        self.angles = graph.candidates.angles
         if self.method.rough_step is not None:
             ratio = self.method.rough_step / self.method.step
             if abs(ratio - round(ratio)) > 1e-9:
@@ -237,18 +188,18 @@ class Solver:
     def reference_cluster_order(self) -> list[int]:
         """The reference TSP (IV-A-2-b): clusters ordered by 2-opt on their mean vectors.
 
-        Cluster indices follow :func:`planners.ordering.cluster_by_face`'s key order.
+        Cluster indices follow :func:`armtable.planners.ordering.cluster_by_face`'s key order.
         """
         inst = self.instance
         positions = inst.goal_positions()
         means = np.array([positions[idx].mean(axis=0) for idx in cluster_by_face(inst.faces()).values()])
-        return order_clusters(means, home_position_in_object(inst))
+        return order_clusters(means, inst.home_tcp_in_object())
 
     def order_for(self, cluster_order: Sequence[int]) -> np.ndarray:
         """The goal order (indices) of a cluster order, by the paper's connecting rule and LKH."""
         inst = self.instance
         return clustered_order(
-            inst.goal_positions(), inst.faces(), home_position_in_object(inst), cluster_order=list(cluster_order),
+            inst.goal_positions(), inst.faces(), inst.home_tcp_in_object(), cluster_order=list(cluster_order),
             seed=self.options.seed,
         )  # fmt: skip
 
@@ -266,7 +217,7 @@ class Solver:
     def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
         """Run the outer loop; returns the best solution (``path`` None if no order was feasible)."""
         say = progress or (lambda msg: None)
-        start = time.perf_counter()
+        start = time.perf_counter() - self.graph.build_time  # calc time counts the candidates
         opts, inst = self.options, self.instance
         faces = list(cluster_by_face(inst.faces()))
         current = self.reference_cluster_order()
@@ -313,23 +264,24 @@ class Solver:
             interrupted = True
             say("interrupted: keeping the best solution so far")
         calc_time = time.perf_counter() - start
-        stats: dict[str, Any] = {
-            "orders_tried": len(tried),
-            "orders_infeasible": infeasible,
-            "collision_checks": self.graph.checks,
-            "interrupted": interrupted,
-            "time_limit_reached": time_up,
-            "vertices_per_goal_mean": float(self.candidates.counts_per_goal().mean()),
-        }
+        common = SolveStats(
+            orders_tried=len(tried),
+            orders_infeasible=infeasible,
+            collision_checks=self.graph.checks,
+            interrupted=interrupted,
+            time_limit_reached=time_up,
+            candidates_time_s=self.graph.build_time,
+        )
         settings = {**self.method.to_dict(), **asdict(opts)}
+        vertices = float(self.candidates.counts_per_goal().mean())
         if best is None:
-            stats["failed_moves"] = dict(self.failures.most_common())
-            return Solution(inst, opts.method, None, None, np.inf, calc_time, settings, stats)
-        stats["cluster_order"] = [faces[c] for c in best[1]]
-        stats["via_points"] = 0 if best[3].stages is None else best[3].stages.count(VIA)
-        return Solution(inst, opts.method, best[2], best[3].path, best[0], calc_time, settings, stats, best[3].stages)
-
-
-def stderr_progress(message: str) -> None:
-    """Progress printer for the CLI: one line per order on stderr."""
-    print(message, file=sys.stderr, flush=True)
+            stats = common.to_dict(vertices_per_goal_mean=vertices, failed_moves=dict(self.failures.most_common()))
+            return Solution.infeasible(inst, opts.method, calc_time=calc_time, settings=settings, stats=stats)
+        result = best[3]
+        stats = common.to_dict(
+            vertices_per_goal_mean=vertices,
+            cluster_order=[faces[c] for c in best[1]],
+            via_points=0 if result.stages is None else result.stages.count(VIA),
+        )
+        return Solution(instance=inst, method=opts.method, order=best[2], path=result.path, working_time=best[0],
+                        calc_time=calc_time, settings=settings, stats=stats, stages=result.stages)  # fmt: skip

@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planners.cell import ARM_LINKS, TABLE_LINKS, Cell
-from planners.kinematics import arm_link_frames
+from armtable.planners.cell.kinematics import arm_link_frames
+from armtable.planners.cell.model import ARM_LINKS, TABLE_LINKS, Cell
 
 __all__ = [
     "BACKENDS",
@@ -96,7 +96,7 @@ def boxes_overlap(a: Boxes, b: Boxes, eps: float = SAT_EPS) -> np.ndarray:
 
 def pairs_overlap(a: Boxes, b: Boxes, eps: float = SAT_EPS) -> np.ndarray:
     """:func:`boxes_overlap` for flat batches of pairs ``a[i]`` vs ``b[i]``, compiled (numba)."""
-    from planners.collision_kernel import pairs_overlap_kernel
+    from armtable.planners.cell.collision_kernel import pairs_overlap_kernel
 
     def flat(x: Boxes) -> tuple[np.ndarray, ...]:
         return tuple(np.ascontiguousarray(np.asarray(v, dtype=float)) for v in x)
@@ -204,7 +204,7 @@ def configurations_collide(
     boxes = boxes or CellBoxes.of(cell)
     _check_backend(backend)
     if backend == "numba":
-        from planners.collision_kernel import configurations_collide_kernel
+        from armtable.planners.cell.collision_kernel import configurations_collide_kernel
 
         flat = np.ascontiguousarray(q.reshape(-1, 7))
         return configurations_collide_kernel(flat, *boxes.kernel_args(cell)).reshape(q.shape[:-1])
@@ -267,7 +267,7 @@ def moves_collide(
     boxes = boxes or CellBoxes.of(cell)
     _check_backend(backend)
     if backend == "numba":
-        from planners.collision_kernel import moves_collide_kernel, moves_collide_serial
+        from armtable.planners.cell.collision_kernel import moves_collide_kernel, moves_collide_serial
 
         q_a = np.ascontiguousarray(np.atleast_2d(np.asarray(q_a, dtype=float)))
         q_b = np.ascontiguousarray(np.atleast_2d(np.asarray(q_b, dtype=float)))

@@ -1,42 +1,34 @@
-"""The ``armtable`` command line.
+"""``armtable generate``, ``urdf``, ``info``, ``solve``, ``bound``, ``verify`` and ``animate``.
 
-Each subcommand is a thin wrapper over a library function; heavy imports happen inside the
-handler that needs them. Bad input prints one line ``armtable: error: <file>: <field>: <reason>``
-and exits 2; no traceback.
-
-An ``INSTANCE`` argument is a path to an instance JSON file or the name of a built-in paper
-object (``obj1`` .. ``obj6``), generated on the fly from its fixed seed.
+Each handler is a thin wrapper over a library function of :mod:`armtable.planners` (and, for
+``animate``, :mod:`armtable.envs.viewer`); heavy imports happen inside the handler that needs
+them. Handlers raise :class:`~armtable.planners.fileio.InputError` for bad input.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
-from planners.fileio import InputError
+from armtable.planners.fileio import InputError
+from armtable.planners.problem.generator import resolve_instance
 
-__all__ = ["build_parser", "main", "resolve_instance"]
+__all__ = ["register", "stderr_progress"]
 
 
-def resolve_instance(arg: str):  # -> planners.instance.Instance
-    """Load an instance from a file, or build a paper object by name (``obj1`` .. ``obj6``)."""
-    from planners.generator import PAPER_OBJECTS, paper_instance
-    from planners.instance import load_instance
-
-    path = Path(arg)
-    if not path.exists() and arg in PAPER_OBJECTS:
-        return paper_instance(arg)
-    return load_instance(path)
+def stderr_progress(message: str) -> None:
+    """Progress printer: one line per message on stderr."""
+    print(message, file=sys.stderr, flush=True)
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from planners.generator import PAPER_OBJECTS, paper_instance, random_instance
-    from planners.instance import save_instance
+    from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
+    from armtable.planners.problem.instance import save_instance
 
     if args.kind == "paper":
         out = Path(args.out)
@@ -71,7 +63,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    from planners.urdf import write_urdf
+    from armtable.planners.cell.urdf import write_urdf
 
     instance = resolve_instance(args.instance)
     path = write_urdf(instance.cell, args.out, name=instance.cell.name)
@@ -82,7 +74,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from planners.candidates import goal_candidates, table_angles
+    from armtable.planners.problem.candidates import goal_candidates, table_angles
 
     instance = resolve_instance(args.instance)
     cell = instance.cell
@@ -108,33 +100,50 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_solve(args: argparse.Namespace) -> int:
-    from planners.fileio import write_json
-    from planners.methods import ALL_METHODS, make_options, solve
-    from planners.solver import stderr_progress
+#: Flags of ``solve`` every method gets when its options have the field (they have defaults).
+_COMMON_FIELDS = ("time_limit", "seed")
+#: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks")
 
-    if args.method not in ALL_METHODS:
-        raise InputError("<command line>", "--method", f"unknown method {args.method!r}; known: {list(ALL_METHODS)}")
+
+def _solve_options(args: argparse.Namespace) -> object:
+    """The method's options, built by the method registry from the flags given."""
+    from armtable.planners.methods import REGISTRY, make_options
+
+    where = "<command line>"
+    spec = REGISTRY.get(args.method)
+    if spec is None:
+        raise InputError(where, "--method", f"unknown method {args.method!r}; known: {list(REGISTRY)}")
     if not args.time_limit > 0:
-        raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
-    if args.max_kicks is not None and args.max_kicks < 0:
-        raise InputError("<command line>", "--max-kicks", f"must be >= 0, got {args.max_kicks}")
+        raise InputError(where, "--time-limit", f"must be > 0 s, got {args.time_limit}")
+    known = {f.name for f in dataclasses.fields(spec.options)}
+    fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known}
+    for name in _METHOD_FIELDS:
+        value, flag = getattr(args, name), "--" + name.replace("_", "-")
+        if value in (None, False):
+            continue
+        if name not in known:
+            raise InputError(where, flag, f"{args.method} has no such option")
+        if value is not True and value < 0:
+            raise InputError(where, flag, f"must be >= 0, got {value}")
+        fields[name] = value
+    try:
+        return make_options(args.method, from_cli=True, **fields)
+    except ValueError as exc:
+        raise InputError(where, "--method", str(exc)) from None
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from armtable.planners.fileio import write_json
+    from armtable.planners.methods import solve
+    from armtable.planners.search import build_graph
+
+    options = _solve_options(args)
     instance = resolve_instance(args.instance)
     progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
-    if args.method == "joint":
-        options = make_options("joint", time_limit=args.time_limit, seed=args.seed, max_kicks=args.max_kicks)
-    elif args.method == "robotsp":
-        options = make_options("robotsp", seed=args.seed)
-    elif args.method == "gtsp":
-        # The routing search runs until its limit (guided local search never stops by itself).
-        options = make_options("gtsp", time_limit=min(args.time_limit, 30.0), seed=args.seed)
-    else:
-        options = make_options(
-            args.method, time_limit=args.time_limit, one_branch=args.one_branch, seed=args.seed,
-            max_orders=args.max_orders,
-        )  # fmt: skip
-    solution = solve(instance, args.method, options, progress)
+    graph = build_graph(instance)  # one graph for the method and the bound
+    solution = solve(instance, args.method, options, progress, graph=graph)
     if not solution.feasible:
         failed = solution.stats.get("failed_moves", {})
         listing = ", ".join(f"{k} ({v}x)" for k, v in failed.items()) or "none recorded"
@@ -145,9 +154,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
         return 3
     if not args.no_bound:
-        from planners.bound import gap_stats, instance_bound
+        from armtable.planners.bound import gap_stats, lower_bound
 
-        solution.stats.update(gap_stats(instance_bound(instance, upper=solution.working_time), solution.working_time))
+        solution.stats.update(gap_stats(lower_bound(graph, upper=solution.working_time), solution.working_time))
     write_json(args.out, solution.to_dict())
     stats = solution.stats
     gap = f", {100 * stats['gap_to_lower_bound']:.1f} % above the bound" if "gap_to_lower_bound" in stats else ""
@@ -161,7 +170,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _cmd_bound(args: argparse.Namespace) -> int:
-    from planners.bound import instance_bound
+    from armtable.planners.bound import instance_bound
 
     instance = resolve_instance(args.instance)
     start = time.perf_counter()
@@ -170,7 +179,7 @@ def _cmd_bound(args: argparse.Namespace) -> int:
     print(f"{instance.name} (N={instance.n_goals}): T >= {bound.value:.4f} s "
           f"(Held-Karp bound on the cheapest-move matrix; {took:.1f} s)")  # fmt: skip
     if args.out:
-        from planners.fileio import write_json
+        from armtable.planners.fileio import write_json
 
         write_json(args.out, {"format": "armtable-bound/1", "instance": instance.name, "lower_bound_s": bound.value,
                               "method": "held_karp_cheapest_move", "calc_time_s": took})  # fmt: skip
@@ -178,8 +187,8 @@ def _cmd_bound(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from planners.fileio import read_json
-    from planners.verify import verify_solution
+    from armtable.planners.fileio import read_json
+    from armtable.planners.verify import verify_solution
 
     instance = resolve_instance(args.instance)
     verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision)
@@ -193,9 +202,9 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    from envs.viewer import animate_solution
-    from planners.fileio import read_json
-    from planners.verify import verify_solution
+    from armtable.envs.viewer import animate_solution
+    from armtable.planners.fileio import read_json
+    from armtable.planners.verify import verify_solution
 
     instance = resolve_instance(args.instance)
     solution = read_json(args.solution)
@@ -207,11 +216,16 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``armtable`` command."""
-    parser = argparse.ArgumentParser(prog="armtable", description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+def _method_help() -> str:
+    from armtable.planners.methods import REGISTRY
 
+    paper = [n for n, s in REGISTRY.items() if s.summary == "Table II"]
+    rest = [f"{n} ({s.summary})" for n, s in REGISTRY.items() if s.summary != "Table II"]
+    return f"{', '.join(paper)} (Table II), {', '.join(rest)}; default rs_dm1"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the planning subcommands to ``sub`` (each leaf sets ``func``)."""
     g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
     g.add_argument("kind", choices=["paper", "random"])
     g.add_argument("--out", required=True, help="folder (paper) or file/folder (random)")
@@ -239,9 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument(
         "--method",
         default="rs_dm1",
-        help="gm, dm, rs_gm1, rs_dm1, rs_gm2, rs_dm2 (Table II), joint (order and configurations together),"
-        " robotsp (LKH over all goals, then DM), gtsp (OR-Tools generalised TSP, at most 30 s of routing"
-        " search, then DM); default rs_dm1",
+        help=_method_help(),
     )
     so.add_argument("--time-limit", type=float, default=1200.0, help="calculation-time limit in s (default 1200)")
     so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")
@@ -276,35 +288,3 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--step", type=float, default=0.05, help="working time between frames in s (default 0.05)")
     a.set_defaults(func=_cmd_animate)
 
-    from agents.cli import register as register_agents
-    from experiments.cli import register as register_experiments
-
-    register_agents(sub)
-
-    register_experiments(sub)
-    return parser
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code.
-
-    0 ok; 1 ``verify`` found the solution invalid; 2 bad input; 3 ``solve`` found no
-    collision-free path; 130 interrupted outside the solver (the solver itself keeps its best).
-    """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except InputError as e:
-        print(f"armtable: error: {e}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("armtable: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # output piped into `head` and the like
-        sys.stderr.close()
-        return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

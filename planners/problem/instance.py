@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from planners.cell import ArmModel, Box, Cell, OPWParameters, TableModel, arm_preset, default_cell
-from planners.fileio import InputError, read_json, write_json
-from planners.transforms import check_rotation, transform
+from armtable.planners.cell.kinematics import object_from_tcp
+from armtable.planners.cell.model import ArmModel, Box, Cell, OPWParameters, TableModel, arm_preset, default_cell
+from armtable.planners.cell.transforms import check_rotation, transform
+from armtable.planners.fileio import InputError, read_json, write_json
 
 __all__ = [
     "FACES",
@@ -85,6 +86,10 @@ class Instance:
     def goal_positions(self) -> np.ndarray:
         """``(N, 3)`` goal positions in the workpiece frame (m)."""
         return np.array([g.position for g in self.goals], dtype=float).reshape(-1, 3)
+
+    def home_tcp_in_object(self) -> np.ndarray:
+        """``(3,)`` home TCP position in the workpiece frame at the home table angle (m)."""
+        return object_from_tcp(self.cell, self.home)[:3, 3]
 
     def goal_ids(self) -> list[str]:
         return [g.id for g in self.goals]

@@ -1,5 +1,5 @@
-"""``armtable train`` and ``armtable evaluate``: thin wrappers over :mod:`agents.reinforce`,
-:mod:`agents.ppo` and :func:`agents.evaluate.evaluate`."""
+"""``armtable train`` and ``armtable evaluate``: thin wrappers over :mod:`armtable.agents.reinforce`,
+:mod:`armtable.agents.ppo` and :func:`armtable.agents.evaluate.evaluate`."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from planners.fileio import InputError
+from armtable.planners.fileio import InputError
 
 __all__ = ["register"]
 
@@ -24,12 +24,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
             if args.env != "goal_ordering":
                 reason = "reinforce trains the pointer model, which orders goals: use --env goal_ordering"
                 raise InputError(where, "--algo", reason)
-            from agents.reinforce import ReinforceConfig, train_reinforce
+            from armtable.agents.reinforce import ReinforceConfig, train_reinforce
 
             config = ReinforceConfig(timesteps=args.timesteps, seed=args.seed, **extra)
             summary = train_reinforce(config, args.out, resume=args.resume, progress=not args.quiet)
         else:
-            from agents.ppo import PPOConfig, train_ppo
+            from armtable.agents.ppo import PPOConfig, train_ppo
 
             config = PPOConfig(env=args.env, timesteps=args.timesteps, seed=args.seed, **extra)
             summary = train_ppo(config, args.out, resume=args.resume, progress=not args.quiet)
@@ -40,7 +40,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _instances(specs: list[str]) -> list:
-    from armtable.cli import resolve_instance
+    from armtable.planners.problem.generator import resolve_instance
 
     paths: list[str] = []
     for spec in specs:
@@ -56,7 +56,7 @@ def _instances(specs: list[str]) -> list:
 
 
 def _planners(specs: list[str]) -> list:
-    from agents.policies import resolve_planner
+    from armtable.agents.policies import resolve_planner
 
     out = []
     for spec in specs:
@@ -68,8 +68,8 @@ def _planners(specs: list[str]) -> list:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from agents.evaluate import evaluate
-    from planners.solver import METHODS
+    from armtable.agents.evaluate import evaluate
+    from armtable.planners.methods.paper import METHODS
 
     bad = [p for p in args.placement if p not in METHODS]
     if bad:

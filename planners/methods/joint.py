@@ -45,11 +45,12 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from planners.bound import goal_distance_matrix
-from planners.instance import Instance
-from planners.ordering import matrix_tour_order
-from planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
-from planners.solver import METHODS, Solution, Solver, SolverOptions
+from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.ordering import matrix_tour_order
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
+from armtable.planners.search.matrix import goal_distance_matrix
+from armtable.planners.solution import Solution
 
 __all__ = ["JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
 
@@ -64,7 +65,7 @@ class JointOptions:
     start_time_limit : time limit of the starting pipeline (s); None: half of ``time_limit``.
     start_max_orders : order limit of the starting pipeline (None: to convergence).
     matrix_start : also start from LKH's tour on the cheapest-move matrix
-        (:func:`planners.bound.goal_distance_matrix`), placed by DM.
+        (:func:`armtable.planners.search.matrix.goal_distance_matrix`), placed by DM.
     segment_evaluations : segment moves screened each time the configuration tours converge,
         before giving up on improving by segment moves (0: none).
     window : the largest segment length and relocation distance of a segment move (positions).
@@ -221,7 +222,10 @@ class _TimeUpError(Exception):
 class JointOptimizer:
     """Iterated local search over order and configurations with DM as the cost (module docstring)."""
 
-    def __init__(self, instance: Instance, options: JointOptions | None = None) -> None:
+    def __init__(
+        self, instance: Instance, options: JointOptions | None = None, graph: SearchGraph | None = None
+    ) -> None:
+        """``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` (None: built here)."""
         self.instance = instance
         self.options = options or JointOptions()
         start_limit = self.options.start_time_limit or 0.5 * self.options.time_limit
@@ -233,6 +237,7 @@ class JointOptimizer:
                 seed=self.options.seed,
                 max_orders=self.options.start_max_orders,
             ),
+            graph,
         )
         self.graph = self.solver.graph
         self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0}
@@ -295,7 +300,7 @@ class JointOptimizer:
         """Run the starting pipeline, then the iterated local search; returns the best solution."""
         say = progress or (lambda msg: None)
         opts = self.options
-        clock = time.perf_counter()
+        clock = time.perf_counter() - self.graph.build_time  # calc time and the limit count the candidates
         self._deadline = clock + opts.time_limit
         rng = np.random.default_rng(opts.seed)
 
@@ -363,4 +368,5 @@ class JointOptimizer:
         }
         settings = {"name": "joint", **asdict(opts)}
         calc = time.perf_counter() - clock
-        return Solution(self.instance, "joint", best_order, best.path, best.working_time, calc, settings, stats)
+        return Solution(instance=self.instance, method="joint", order=best_order, path=best.path,
+                        working_time=best.working_time, calc_time=calc, settings=settings, stats=stats)  # fmt: skip

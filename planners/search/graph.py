@@ -1,4 +1,4 @@
-"""Configuration search for a fixed goal order over the layered graph (paper section IV-B).
+"""The layered search graph of one instance (paper section IV-B, Fig. 5).
 
 Stage 0 and stage N+1 hold the home configuration; stage s (1..N) holds the candidate
 configurations of the s-th goal of the order (table angle + IK branch). An edge is a straight
@@ -6,40 +6,44 @@ joint-space move; its weight is eq. (3) with the table as joint 0::
 
     c(a, b) = max_j |a_j - b_j| / v_max_j          (seconds)
 
-and it is usable only if the move is collision-free (:mod:`planners.collision`).
-
-- :func:`greedy_search` (GM): stage by stage, the cheapest collision-free move from the vertex
-  chosen so far. At the last goal only vertices with a collision-free move home are eligible;
-  at a dead end GM backtracks (depth first, bounded).
-- :func:`dijkstra_search` (DM): the exact shortest collision-free path through the layered
-  graph, by stage-wise dynamic programming with backtracking. Collisions are checked lazily:
-  solve without the unchecked edges' verdicts, check the edges of the shortest path, drop those
-  that collide and repeat. The result is exact, since every dropped edge really collides and
-  the final path is verified edge by edge.
-
-Both share a :class:`SearchGraph` per instance: the candidate vertices (which do not depend on
-the order), cost matrices per goal pair and a cache of collision verdicts per move.
+and it is usable only if the move is collision-free (:mod:`armtable.planners.cell.collision`).
+A :class:`SearchGraph` holds what does not depend on the order: the candidate vertices, cost
+matrices per goal pair and a cache of collision verdicts per move; every search method,
+bound and env shares one per instance (:func:`armtable.planners.search.build_graph`).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from planners.candidates import CandidateSet
-from planners.cell import Cell
-from planners.collision import CellBoxes, configurations_collide, moves_collide
-from planners.search_kernel import min_plus_backward, min_plus_forward
+from armtable.planners.cell.collision import CellBoxes, configurations_collide, moves_collide
+from armtable.planners.cell.model import Cell
+from armtable.planners.problem.candidates import FINE_STEP, CandidateSet, goal_candidates, table_angles
+from armtable.planners.problem.instance import Instance
 
-__all__ = ["HOME", "VIA", "SearchGraph", "SearchResult", "dijkstra_search", "greedy_search", "move_cost"]
+__all__ = [
+    "HOME",
+    "SPIN_STEP",
+    "VIA",
+    "SearchGraph",
+    "SearchResult",
+    "build_graph",
+    "finish_path",
+    "layer_stages",
+    "move_cost",
+]
 
 #: Goal index used for the home configuration in a :class:`SearchGraph`.
 HOME = -1
 #: Goal index of a via stage: the arm in its home pose (above the workpiece) at any table angle,
 #: an intermediate configuration for a move that has no collision-free straight line.
 VIA = -2
+#: Default sampling step (rad) of the tool spin of goals marked ``free_spin``.
+SPIN_STEP: float = float(np.deg2rad(90.0))
 
 
 def move_cost(q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray) -> np.ndarray:
@@ -85,12 +89,13 @@ class SearchGraph:
     home: np.ndarray
     candidates: CandidateSet
     free_spin: np.ndarray | None = None
-    spin_step: float = float(np.deg2rad(90.0))
+    spin_step: float = SPIN_STEP
     q: list[np.ndarray] = field(init=False)
     via_q: np.ndarray = field(init=False)
     angle_index: list[np.ndarray] = field(init=False)
     branch_rank: list[np.ndarray] = field(init=False)
     checks: int = field(init=False, default=0)
+    build_time: float = field(init=False, default=0.0)
     _boxes: CellBoxes = field(init=False)
     _state: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
     _costs: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
@@ -194,7 +199,7 @@ class SearchGraph:
         """Collision verdicts for batches of moves ``(goal_a, goal_b, idx_a, idx_b)``.
 
         Returns, per request, a bool array (True = collides). Moves not checked before are
-        checked together in one call of :func:`planners.collision.moves_collide`.
+        checked together in one call of :func:`armtable.planners.cell.collision.moves_collide`.
         """
         pending_a, pending_b, where = [], [], []
         for r, (ga, gb, ia, ib) in enumerate(requests):
@@ -245,161 +250,31 @@ class SearchGraph:
         return np.array([self.vertices(g)[v] for g, v in zip(goals, vertices, strict=True)])
 
 
-def _stages(order: Sequence[int], selections: Sequence[np.ndarray]) -> tuple[list[int], list[np.ndarray]]:
+def layer_stages(order: Sequence[int], selections: Sequence[np.ndarray]) -> tuple[list[int], list[np.ndarray]]:
+    """The stages of an order: ``[HOME, *order, HOME]`` and each stage's selected vertices."""
     goals = [HOME, *order, HOME]
     sel = [np.zeros(1, dtype=int), *selections, np.zeros(1, dtype=int)]
     return goals, sel
 
 
-def _finish(graph: SearchGraph, goals: list[int], chosen: list[int], rounds: int) -> SearchResult:
+def finish_path(graph: SearchGraph, goals: list[int], chosen: list[int], rounds: int) -> SearchResult:
+    """The result of a search that chose vertex ``chosen[s]`` at every stage ``goals[s]``."""
     path = graph.path_of(goals, chosen)
     working_time = float(np.sum(move_cost(path[:-1], path[1:], graph.max_speed)))
     return SearchResult(path=path, vertices=chosen[1:-1], working_time=working_time, lazy_rounds=rounds)
 
 
-def greedy_search(
-    graph: SearchGraph,
-    order: Sequence[int],
-    selections: Sequence[np.ndarray],
-    *,
-    batch: int = 8,
-    max_backtracks: int | None = None,
-) -> SearchResult:
-    """GM: greedy nearest neighbour over the layered graph.
+def build_graph(instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP) -> SearchGraph:
+    """The search graph of ``instance``: every candidate on the table grid ``step`` (rad).
 
-    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. At each stage the
-    candidates are tried in increasing move time from the vertex chosen so far (ties by vertex
-    index), ``batch`` at a time, and the first collision-free one is taken; at the last goal the
-    candidate must also have a collision-free move home. If a stage has no collision-free
-    candidate at all (a dead end the paper leaves open), GM backtracks to the previous stage and
-    takes its next-best candidate, depth first, at most ``max_backtracks`` times (default
-    ``10 * N``); without dead ends it is exactly the paper's GM.
+    IK of every goal at every table angle, the static collision filter, and the vertex layout;
+    the one builder that methods, bounds, envs and agents use. ``build_time`` (s) records what it
+    cost, so a method given a prebuilt graph still counts it in its calc time.
     """
-    goals, sel = _stages(order, selections)
-    n_stages = len(goals)
-    budget = 10 * len(order) if max_backtracks is None else max_backtracks
-    chosen = [0]
-    ranked: list[np.ndarray] = [np.zeros(1, dtype=int)]
-    cursor: list[int] = [1]
-    backtracks = 0
-    failed_stage = None
-    while len(chosen) < n_stages:
-        s = len(chosen)
-        if len(ranked) <= s:  # entering stage s from chosen[-1]
-            costs = graph.cost_matrix(goals[s - 1], goals[s])[chosen[-1], sel[s]]
-            ranked.append(sel[s][np.argsort(costs, kind="stable")])
-            cursor.append(0)
-        pick = None
-        cands = ranked[s]
-        while pick is None and cursor[s] < len(cands):
-            chunk = cands[cursor[s] : cursor[s] + batch]
-            free = ~graph.collides(goals[s - 1], np.full(len(chunk), chosen[-1]), goals[s], chunk)
-            if s == n_stages - 2:  # last goal: it must also have a way home
-                ok = np.flatnonzero(free)
-                if len(ok):
-                    free[ok] &= ~graph.collides(goals[s], chunk[ok], HOME, np.zeros(len(ok), dtype=int))
-            if free.any():
-                k = int(np.argmax(free))
-                pick = int(chunk[k])
-                cursor[s] += k + 1
-            else:
-                cursor[s] += len(chunk)
-        if pick is not None:
-            chosen.append(pick)
-            continue
-        failed_stage = s if failed_stage is None else failed_stage
-        if s == 1 or backtracks >= budget:
-            return SearchResult(None, None, np.inf, failed_stage=failed_stage, lazy_rounds=backtracks)
-        backtracks += 1
-        ranked.pop()
-        cursor.pop()
-        chosen.pop()
-    return _finish(graph, goals, chosen, backtracks)
-
-
-def dijkstra_search(
-    graph: SearchGraph,
-    order: Sequence[int],
-    selections: Sequence[np.ndarray],
-    *,
-    expand: int = 128,
-    max_expand: int = 1024,
-    upper_bound: float = np.inf,
-    cutoff: float = np.inf,
-    max_rounds: int = 100_000,
-) -> SearchResult:
-    """DM: exact shortest collision-free path over the layered graph, lazy collision checks.
-
-    ``selections[s]`` are the vertex indices allowed for goal ``order[s]``. Each round solves
-    the stage-wise recursion ``C^s_l = min_n (c^s(n, l) + C^{s-1}_n)`` over the edges not known
-    to collide, backtracks the shortest path and checks its edges. In a stage whose path edge
-    collides, the unchecked edges most likely to be next (smallest forward + edge + backward
-    cost, at most ``expand``, doubling each time the stage collides again up to ``max_expand``,
-    and never above ``upper_bound``, e.g. a known feasible T) are checked in the same batch. Colliding edges are
-    removed and the round repeats. The answer is exact and does not depend on ``expand``: only
-    edges that really collide are removed, and the returned path is checked edge by edge.
-
-    Each round's value only grows and bounds T from below, so with a ``cutoff`` the search stops
-    as soon as that value reaches it (the order cannot beat the cutoff) and says so.
-    """
-    goals, sel = _stages(order, selections)
-    n_stages = len(goals)
-    weights, states = [], []
-    full = [np.array_equal(sel[s], np.arange(len(graph.vertices(goals[s])))) for s in range(n_stages)]
-    for s in range(n_stages - 1):
-        cost, st = graph.cost_matrix(goals[s], goals[s + 1]), graph.state(goals[s], goals[s + 1])
-        if not (full[s] and full[s + 1]):  # a sub-selection (RS, one branch); all vertices: views
-            ix = np.ix_(sel[s], sel[s + 1])
-            cost, st = cost[ix], st[ix]
-        w = np.where(st == 2, np.inf, cost)
-        weights.append(w)
-        states.append(st)
-    budget = [expand] * (n_stages - 1)
-    dist: list[np.ndarray] = [np.zeros(1)] + [np.empty(0)] * (n_stages - 1)
-    pred: list[np.ndarray] = [np.zeros(1, dtype=int)] + [np.empty(0, dtype=int)] * (n_stages - 1)
-    back: list[np.ndarray] = [np.empty(0)] * (n_stages - 1) + [np.zeros(1)]
-    stale = n_stages - 2
-    dirty = 0
-    for rounds in range(1, max_rounds + 1):
-        for s in range(dirty, n_stages - 1):
-            dist[s + 1], pred[s + 1] = min_plus_forward(dist[s], weights[s])
-        if not np.isfinite(dist[-1][0]):
-            failed = next((s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()), n_stages - 1)
-            return SearchResult(None, None, np.inf, failed_stage=failed, lazy_rounds=rounds)
-        if dist[-1][0] >= cutoff:
-            return SearchResult(None, None, float(dist[-1][0]), lazy_rounds=rounds, cut_off=True)
-        local = [0] * n_stages
-        for s in range(n_stages - 1, 0, -1):
-            local[s - 1] = int(pred[s][local[s]])
-        requests = [
-            (goals[s], goals[s + 1], sel[s][local[s] : local[s] + 1], sel[s + 1][local[s + 1] : local[s + 1] + 1])
-            for s in range(n_stages - 1)
-        ]
-        path_hit = [h[0] for h in graph.check(requests)]
-        if not any(path_hit):
-            return _finish(graph, goals, [int(sel[s][local[s]]) for s in range(n_stages)], rounds)
-        # Costs-to-go, for ranking the unchecked edges of the stages that collided. back[s]
-        # depends on the weights of stages s.. only: those above ``stale`` are still current.
-        bad_stages = [s for s in range(n_stages - 1) if path_hit[s]]
-        for s in range(stale, min(bad_stages), -1):
-            back[s] = min_plus_backward(weights[s], back[s + 1])
-        stale = max(bad_stages)  # this round changes the weights of the bad stages
-        expansion = []
-        for s in bad_stages:
-            i, j = local[s], local[s + 1]
-            weights[s][i, j] = np.inf
-            f = dist[s][:, None] + weights[s] + back[s + 1][None, :]
-            f[states[s] != 0] = np.inf
-            f[f > upper_bound] = np.inf
-            k = min(budget[s], f.size)
-            flat = np.argpartition(f.ravel(), k - 1)[:k] if k < f.size else np.arange(f.size)
-            flat = flat[np.isfinite(f.ravel()[flat])]
-            budget[s] = min(2 * budget[s], max_expand)
-            if len(flat):
-                ii, jj = np.unravel_index(flat, f.shape)
-                expansion.append((s, ii, jj))
-        hits = graph.check([(goals[s], goals[s + 1], sel[s][ii], sel[s + 1][jj]) for s, ii, jj in expansion])
-        for (s, ii, jj), h in zip(expansion, hits, strict=True):
-            weights[s][ii[h], jj[h]] = np.inf
-        dirty = min(bad_stages)
-    raise RuntimeError(f"DM did not converge in {max_rounds} rounds")
+    clock = time.perf_counter()
+    cell = instance.cell
+    angles = table_angles(cell.table.lower, cell.table.upper, step)
+    candidates = goal_candidates(cell, instance.goal_poses(), angles)
+    graph = SearchGraph(cell, np.asarray(instance.home), candidates, instance.free_spin(), spin_step)
+    graph.build_time = time.perf_counter() - clock
+    return graph

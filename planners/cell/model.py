@@ -30,7 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from planners.transforms import rot_z, transform
+from armtable.planners.cell.transforms import rot_z, transform
 
 __all__ = [
     "ARM_LINKS",

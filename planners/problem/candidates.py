@@ -13,11 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from planners.cell import Cell
-from planners.collision import CellBoxes, configurations_collide
-from planners.kinematics import inverse_kinematics, object_goal_to_base_flange
+from armtable.planners.cell.collision import CellBoxes, configurations_collide
+from armtable.planners.cell.kinematics import inverse_kinematics, object_goal_to_base_flange
+from armtable.planners.cell.model import Cell
 
-__all__ = ["CandidateSet", "goal_candidates", "table_angles"]
+__all__ = ["FINE_STEP", "CandidateSet", "goal_candidates", "table_angles"]
+
+#: The table-angle grid of every method's candidates (rad): the paper's k = 5 degrees (Table II).
+FINE_STEP: float = float(np.deg2rad(5.0))
 
 
 def table_angles(lower: float, upper: float, step: float) -> np.ndarray:

@@ -10,16 +10,18 @@ Every random draw comes from a ``numpy.random.Generator`` seeded by the caller.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-from planners.candidates import goal_candidates, table_angles
-from planners.cell import HOME_TCP_POSITION, TOOL_DOWN, Cell, default_cell
-from planners.collision import configurations_collide
-from planners.instance import FACES, Goal, Instance
-from planners.kinematics import inverse_kinematics
-from planners.transforms import invert_transform, rot_z, transform
+from armtable.planners.cell.collision import configurations_collide
+from armtable.planners.cell.kinematics import inverse_kinematics
+from armtable.planners.cell.model import HOME_TCP_POSITION, TOOL_DOWN, Cell, default_cell
+from armtable.planners.cell.transforms import invert_transform, rot_z, transform
+from armtable.planners.problem.candidates import goal_candidates, table_angles
+from armtable.planners.problem.instance import FACES, Goal, Instance, load_instance
 
 __all__ = [
     "PAPER_OBJECTS",
@@ -27,6 +29,7 @@ __all__ = [
     "home_configuration",
     "paper_instance",
     "random_instance",
+    "resolve_instance",
 ]
 
 #: The paper's objects: name -> (number of goals, seed). Fixed seeds make them the same everywhere.
@@ -168,3 +171,15 @@ def paper_instance(
     return random_instance(
         n, np.random.default_rng(seed), name=name, cell=cell, random_spin=random_spin, free_spin=free_spin
     )
+
+
+def resolve_instance(arg: str | os.PathLike[str]) -> Instance:
+    """An instance from a file path, or a paper object by name (``obj1`` .. ``obj6``).
+
+    A path that exists wins over a paper name; anything else is loaded as a file, so a missing
+    file gives :class:`~armtable.planners.fileio.InputError` naming it.
+    """
+    path = Path(arg)
+    if not path.exists() and str(arg) in PAPER_OBJECTS:
+        return paper_instance(str(arg))
+    return load_instance(path)

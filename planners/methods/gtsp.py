@@ -42,7 +42,7 @@ move has one verdict both ways). The search is ``PATH_CHEAPEST_ARC`` then
 ``GUIDED_LOCAL_SEARCH`` until ``time_limit`` (guided local search never stops by itself).
 
 The GTSP tour gives the order. Its configurations are then re-optimised exactly for that order
-by DM (:func:`planners.search.dijkstra_search`) over the full candidate set (every 5-degree
+by DM (:func:`armtable.planners.search.dijkstra_search`) over the full candidate set (every 5-degree
 angle, every branch). When the GTSP tour is collision-free, the full set contains it, so the
 final T is never worse than the tour's; stats ``gtsp_T_s`` is that tour's T (None when the tour
 has colliding moves: ``gtsp_colliding_arcs > 0``; ``gtsp_tour_time_s`` is its time regardless).
@@ -61,22 +61,52 @@ import itertools
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
-from planners.instance import Instance
-from planners.search import HOME, SearchGraph, dijkstra_search
-from planners.solver import Solution, Solver, SolverOptions
+from armtable.planners.problem.candidates import FINE_STEP
+from armtable.planners.problem.instance import Instance
+from armtable.planners.search import HOME, SearchGraph, build_graph, dijkstra_search
+from armtable.planners.solution import Solution, SolveStats
 
-__all__ = ["COST_SCALE", "FORBIDDEN_COST", "GtspGraph", "build_gtsp_graph", "reduced_selections", "solve_gtsp"]
+__all__ = [
+    "COST_SCALE",
+    "FORBIDDEN_COST",
+    "GtspGraph",
+    "GtspOptions",
+    "build_gtsp_graph",
+    "reduced_selections",
+    "solve_gtsp",
+]
 
 #: Arc costs are ``round(seconds * COST_SCALE)`` (10 microseconds resolution).
 COST_SCALE = 1e5
 #: Matrix entry of a removed arc (inside one goal, or a colliding move when removed); never used by a tour.
 FORBIDDEN_COST = 10**12
 
-_FINE_STEP_DEG = 5.0
+
+
+@dataclass(frozen=True)
+class GtspOptions:
+    """Options of the ``gtsp`` peer, the keywords of :func:`solve_gtsp`.
+
+    time_limit : seconds of OR-Tools routing search (its guided local search never stops by itself).
+    angle_step_deg : table-angle grid of the GTSP, a multiple of the fine 5 degrees.
+    one_branch : one IK branch per table angle in the GTSP.
+    solution_limit : stop the routing search after this many solutions (None: no limit).
+    collisions : ``"penalty"`` or ``"remove"``, the encoding of colliding moves.
+    """
+
+    time_limit: float = 30.0
+    angle_step_deg: float = 30.0
+    one_branch: bool = True
+    seed: int = 0
+    solution_limit: int | None = None
+    collisions: str = "penalty"
+
+
+_FINE_STEP_DEG = float(np.rad2deg(FINE_STEP))
 _ENCODINGS = ("penalty", "remove")
 
 
@@ -163,6 +193,8 @@ def _route(
     gtsp: GtspGraph, time_limit: float, seed: int, solution_limit: int | None, collisions: str
 ) -> tuple[list[int] | None, dict[str, object]]:
     """Solve the GTSP with the routing solver; returns the visited nodes (without home) and stats."""
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2  # the optional "peers" extra
+
     n = gtsp.n_nodes
     cost = np.rint(gtsp.cost * COST_SCALE).astype(np.int64)
     between = gtsp.goal[:, None] != gtsp.goal[None, :]
@@ -229,6 +261,7 @@ def solve_gtsp(
     seed: int = 0,
     solution_limit: int | None = None,
     collisions: str = "penalty",
+    graph: SearchGraph | None = None,
 ) -> Solution:
     """GTSP over a reduced candidate set by OR-Tools, then DM over the full set for its order.
 
@@ -237,7 +270,8 @@ def solve_gtsp(
     ``one_branch`` keeps one IK branch per angle in the GTSP, ``seed`` seeds the routing solver
     and ``solution_limit`` optionally stops its search after that many solutions.
     ``collisions`` is the encoding of colliding moves, ``"penalty"`` (default) or ``"remove"``
-    (see the module docstring).
+    (see the module docstring). ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph`
+    of ``instance`` (None: built here).
     """
     ratio = angle_step_deg / _FINE_STEP_DEG
     if angle_step_deg <= 0 or abs(ratio - round(ratio)) > 1e-9:
@@ -246,16 +280,15 @@ def solve_gtsp(
         raise ValueError(f"time_limit must be > 0 s, got {time_limit}")
     if collisions not in _ENCODINGS:
         raise ValueError(f"collisions must be one of {_ENCODINGS}, got {collisions!r}")
-    clock = time.perf_counter()
-    solver = Solver(instance, SolverOptions(method="dm", seed=seed))
-    graph = solver.graph
+    clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
+    graph = build_graph(instance) if graph is None else graph
     n_goals = len(instance.goals)
-    angle_idx = np.arange(0, len(solver.angles), round(ratio))
+    angle_idx = np.arange(0, len(graph.candidates.angles), round(ratio))
     selections, widened = reduced_selections(graph, n_goals, angle_idx, one_branch)
     settings = {
         "name": "gtsp",
         "search": "gtsp+dm",
-        "step": float(np.deg2rad(_FINE_STEP_DEG)),
+        "step": FINE_STEP,
         "gtsp_step": float(np.deg2rad(angle_step_deg)),
         "one_branch": one_branch,
         "time_limit": time_limit,
@@ -263,29 +296,16 @@ def solve_gtsp(
         "solution_limit": solution_limit,
         "collisions": collisions,
     }
-    stats: dict[str, object] = {
-        "orders_tried": 1,
-        "orders_infeasible": 1,
-        "collision_checks": 0,
-        "interrupted": False,
-        "time_limit_reached": False,
-        "gtsp_nodes": int(sum(len(s) for s in selections)),
-        "gtsp_goals_widened": len(widened),
-    }
+    stats: dict[str, Any] = {"gtsp_nodes": int(sum(len(s) for s in selections)), "gtsp_goals_widened": len(widened)}
+    time_up = False
 
     def result(order: list[int] | None, path: np.ndarray | None, working_time: float) -> Solution:
-        stats["collision_checks"] = graph.checks
-        stats["orders_infeasible"] = 0 if path is not None else 1
-        return Solution(
-            instance,
-            "gtsp",
-            order if path is not None else None,
-            path,
-            working_time,
-            time.perf_counter() - clock,
-            settings,
-            stats,
-        )
+        common = SolveStats(orders_tried=1, orders_infeasible=0 if path is not None else 1,
+                            collision_checks=graph.checks, time_limit_reached=time_up,
+                            candidates_time_s=graph.build_time)  # fmt: skip
+        return Solution(instance=instance, method="gtsp", order=order if path is not None else None, path=path,
+                        working_time=working_time, calc_time=time.perf_counter() - clock, settings=settings,
+                        stats=common.to_dict(**stats))  # fmt: skip
 
     if any(len(s) == 0 for s in selections):  # a goal without any candidate
         return result(None, None, np.inf)
@@ -298,7 +318,7 @@ def solve_gtsp(
     )
     nodes, route_stats = _route(gtsp, time_limit, seed, solution_limit, collisions)
     stats.update(route_stats)
-    stats["time_limit_reached"] = bool(route_stats["gtsp_solve_time_s"] >= 0.99 * time_limit)
+    time_up = bool(route_stats["gtsp_solve_time_s"] >= 0.99 * time_limit)
     if nodes is None:
         return result(None, None, np.inf)
     order = [int(gtsp.goal[m]) for m in nodes]

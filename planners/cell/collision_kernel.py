@@ -1,9 +1,9 @@
-"""Compiled collision kernels (numba): the same test as :mod:`planners.collision`, per sample.
+"""Compiled collision kernels (numba): the same test as :mod:`armtable.planners.cell.collision`, per sample.
 
 The numpy path poses every box of every sample and runs the separating-axis test on all pairs;
 this kernel walks each move's samples coarse to fine and stops at the first overlapping pair,
 so a colliding move costs a few samples and a free move costs FK plus 15-axis tests without
-temporary arrays. Same definition, same math (OPW chain of :func:`planners.kinematics.arm_link_frames`,
+temporary arrays. Same definition, same math (OPW chain of :func:`armtable.planners.cell.kinematics.arm_link_frames`,
 Gottschalk's 15 axes with the same epsilon); tests check that the verdicts agree.
 """
 

@@ -1,0 +1,7 @@
+"""``python -m armtable``: the ``armtable`` command."""
+
+import sys
+
+from armtable.cli import main
+
+sys.exit(main())
