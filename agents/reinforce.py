@@ -47,7 +47,7 @@ from armtable.planners.fileio import write_atomic, write_json
 __all__ = [
     "CHECKPOINT_FORMAT",
     "ReinforceConfig",
-    "expert_order",
+    "ReinforceTrainer",
     "load_attention",
     "save_checkpoint",
     "train_reinforce",
@@ -181,138 +181,176 @@ def _padded_orders(orders: list[np.ndarray]) -> torch.Tensor:
     return out
 
 
+class ReinforceTrainer:
+    """One training run of the pointer model in a run directory, split as SB3 splits ``learn``.
+
+    :meth:`learn` runs phase 1 (:meth:`imitation_epoch`: teacher forcing of LKH's tours on the
+    matrix) and then phase 2 (:meth:`reinforce_epoch`: REINFORCE on the matrix tour length);
+    :meth:`end_epoch` validates, updates the rollout baseline, logs and checkpoints. The state
+    that a checkpoint holds lives on the trainer (``steps``, ``imitated``, ``epoch``,
+    ``best_val``, ``wall``), so a resumed run continues exactly where the checkpoint left off.
+    """
+
+    def __init__(
+        self, config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
+    ) -> None:
+        self.config, self.out, self.progress = config, Path(out), progress
+        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        write_json(self.out / "config.json", {"algo": "reinforce", **config.to_dict()})
+        torch.manual_seed(config.seed)
+        self.rng = np.random.default_rng(config.seed)
+        self.model = AttentionModel(config.model)
+        self.baseline = copy.deepcopy(self.model)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.imitation_lr)
+        self.steps, self.imitated, self.epoch, self.best_val, self.wall = 0, 0, 0, math.inf, 0.0
+        if resume is not None:
+            self._restore(resume)
+        self.baseline.eval()
+        low, high = config.n_goals
+        pools = [RandomInstanceGenerator((low, high), pool_size=size, pool_seed=config.pool_seed + k)
+                 for k, size in enumerate((config.pool_size, config.val_size))]  # fmt: skip
+        self.train = _pool(pools[0], "training pool", progress)
+        self.val = _pool(pools[1], "validation pool", progress)
+        self.experts = [expert_order(it, config.seed) for it in self.train] if config.imitation_batches else []
+        self.val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1])
+                                         for it in self.val]))  # fmt: skip
+        self.base_val = _greedy_costs(self.baseline, self.val, 32)
+        if resume is None:
+            self.best_val = float(self.base_val.mean())
+        self.writer = _writer(self.out)
+        self.writer.add_scalar("val/lkh_matrix_cost", self.val_expert, 0)
+        self.started = time.perf_counter() - self.wall
+        self.bar: Any = None
+
+    def _restore(self, resume: str | Path) -> None:
+        state = _read_state(resume)
+        if "optimizer" not in state:
+            raise ValueError(f"{resume}: a policy-only checkpoint; resume from one under checkpoints/")
+        self.model.load_state_dict(state["model"])
+        self.baseline.load_state_dict(state["baseline"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.steps, self.imitated, self.epoch = state["steps"], state["imitation_batches"], state["epoch"]
+        self.best_val, self.wall = state["best_val"], state["wall_s"]
+        self.rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch"])
+
+    def state(self, kind: str) -> dict[str, Any]:
+        """A checkpoint: ``"policy"`` (the model and counters) or ``"full"`` (resumable)."""
+        s: dict[str, Any] = {"format": CHECKPOINT_FORMAT, "kind": kind, "config": self.config.to_dict(),
+                             "steps": self.steps, "imitation_batches": self.imitated, "epoch": self.epoch,
+                             "best_val": self.best_val, "wall_s": self.wall, "val_lkh_matrix_cost": self.val_expert,
+                             "model": self.model.state_dict()}  # fmt: skip
+        if kind != "policy":
+            s.update(baseline=self.baseline.state_dict(), optimizer=self.optimizer.state_dict(),
+                     rng={"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()})  # fmt: skip
+        return s
+
+    def update(self, loss: torch.Tensor) -> None:
+        """One optimiser step on ``loss``, gradients clipped to ``max_grad_norm``."""
+        self.optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.model.parameters(), self.config.max_grad_norm)
+        self.optimizer.step()
+
+    def imitation_epoch(self) -> None:
+        """Up to ``epoch_batches`` teacher-forced batches of LKH's tours (phase 1)."""
+        cfg = self.config
+        for _ in range(cfg.epoch_batches):
+            idx = self.rng.integers(len(self.train), size=cfg.batch_size * cfg.samples)
+            batch = collate([self.train[i] for i in idx])
+            forced = self.model.decode(batch, forced=_padded_orders([self.experts[i] for i in idx]))
+            loss = -(forced.log_prob / batch.n_goals).mean()
+            self.update(loss)
+            self.imitated += 1
+            self.bar.update(1)
+            self.writer.add_scalar("imitation/nll_per_goal", float(loss.detach()), self.imitated)
+            if self.imitated >= cfg.imitation_batches:
+                break
+
+    def reinforce_epoch(self) -> None:
+        """Up to ``epoch_batches`` REINFORCE batches of ``samples`` sampled tours per object (phase 2)."""
+        cfg, k = self.config, self.config.samples
+        for _ in range(cfg.epoch_batches):
+            items = [self.train[i] for i in self.rng.integers(len(self.train), size=cfg.batch_size) for _ in range(k)]
+            batch = collate(items)
+            sampled = self.model.decode(batch, greedy=False)
+            if cfg.baseline == "samples":
+                cost = sampled.cost.detach().view(-1, k)
+                base = ((cost.sum(1, keepdim=True) - cost) / (k - 1)).view(-1)
+            else:
+                with torch.no_grad():
+                    base = self.baseline.decode(batch, greedy=True).cost
+            self.update(((sampled.cost - base) * sampled.log_prob).mean())
+            n = int(batch.n_goals.sum())
+            self.steps += n
+            self.bar.update(n)
+            self.writer.add_scalar("train/cost", float(sampled.cost.mean()), self.steps)
+            if self.steps >= cfg.timesteps:
+                break
+
+    def end_epoch(self) -> None:
+        """Validate greedily, update the rollout baseline, log, keep the best and the newest checkpoints."""
+        cfg = self.config
+        self.epoch += 1
+        cand_val = _greedy_costs(self.model, self.val, 32)
+        if cfg.baseline == "rollout" and _better(cand_val, self.base_val, cfg.alpha):
+            self.baseline.load_state_dict(self.model.state_dict())
+            self.base_val = cand_val
+        self.wall = time.perf_counter() - self.started
+        x = self.imitated + self.steps
+        self.writer.add_scalar("val/greedy_cost", float(cand_val.mean()), x)
+        self.writer.add_scalar("val/baseline_cost", float(self.base_val.mean()), x)
+        self.writer.add_scalar("train/distance_weight", float(self.model.distance_weight.detach()), x)
+        if cand_val.mean() < self.best_val:
+            self.best_val = float(cand_val.mean())
+            save_checkpoint(self.out / "best.pt", self.state("policy"))
+        name = f"imitation_{self.imitated}_steps_{self.steps}.pt"
+        save_checkpoint(self.out / "checkpoints" / name, self.state("full"))
+        saved = sorted((self.out / "checkpoints").glob("*.pt"), key=lambda p: p.stat().st_mtime)
+        for old in saved[: -cfg.keep_checkpoints]:
+            old.unlink()
+        self.bar.set_postfix(val=f"{cand_val.mean():.4f}", best=f"{self.best_val:.4f}", lkh=f"{self.val_expert:.4f}")
+
+    def learn(self) -> dict[str, Any]:
+        """Both phases to their budgets (Ctrl-C: save ``interrupted.pt``, keep ``best.pt``); the summary."""
+        cfg = self.config
+        self.bar = _bar(cfg.imitation_batches, self.imitated, self.progress and self.imitated < cfg.imitation_batches,
+                        "batch", "imitation")  # fmt: skip
+        interrupted = False
+        try:
+            while self.imitated < cfg.imitation_batches:
+                self.imitation_epoch()
+                self.end_epoch()
+            self.bar.close()
+            self.bar = _bar(cfg.timesteps, self.steps, self.progress, "goal", "reinforce")
+            if self.steps == 0:
+                for group in self.optimizer.param_groups:
+                    group["lr"] = cfg.lr
+            while self.steps < cfg.timesteps:
+                self.reinforce_epoch()
+                self.end_epoch()
+        except KeyboardInterrupt:
+            interrupted = True
+            print("interrupted: saving interrupted.pt; best.pt keeps the best policy", file=sys.stderr)
+        self.wall = time.perf_counter() - self.started
+        self.bar.close()
+        self.writer.close()
+        save_checkpoint(self.out / ("interrupted.pt" if interrupted else "final.pt"), self.state("full"))
+        if not (self.out / "best.pt").exists():
+            save_checkpoint(self.out / "best.pt", self.state("policy"))
+        summary = {"algo": "reinforce", "imitation_batches": self.imitated, "timesteps": self.steps,
+                   "epochs": self.epoch, "wall_s": self.wall, "best_val_cost_s": self.best_val,
+                   "val_lkh_matrix_cost_s": self.val_expert, "interrupted": interrupted,
+                   "policy": str(self.out / "best.pt")}  # fmt: skip
+        write_json(self.out / "summary.json", summary)
+        return summary
+
+
 def train_reinforce(
     config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
 ) -> dict[str, Any]:
     """Train (or resume) a run in ``out`` (see the module docstring); returns the run summary."""
-    out = Path(out)
-    (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-    write_json(out / "config.json", {"algo": "reinforce", **config.to_dict()})
-    torch.manual_seed(config.seed)
-    rng = np.random.default_rng(config.seed)
-    model = AttentionModel(config.model)
-    baseline = copy.deepcopy(model)
-    optimizer = torch.optim.Adam(model.parameters(), lr=config.imitation_lr)
-    steps, imitated, epoch, best_val, wall = 0, 0, 0, math.inf, 0.0
-    if resume is not None:
-        state = _read_state(resume)
-        if "optimizer" not in state:
-            raise ValueError(f"{resume}: a policy-only checkpoint; resume from one under checkpoints/")
-        model.load_state_dict(state["model"])
-        baseline.load_state_dict(state["baseline"])
-        optimizer.load_state_dict(state["optimizer"])
-        steps, imitated, epoch = state["steps"], state["imitation_batches"], state["epoch"]
-        best_val, wall = state["best_val"], state["wall_s"]
-        rng.bit_generator.state = state["rng"]["numpy"]
-        torch.set_rng_state(state["rng"]["torch"])
-    baseline.eval()
-    low, high = config.n_goals
-    train = _pool(RandomInstanceGenerator((low, high), pool_size=config.pool_size, pool_seed=config.pool_seed),
-                  "training pool", progress)  # fmt: skip
-    val = _pool(RandomInstanceGenerator((low, high), pool_size=config.val_size, pool_seed=config.pool_seed + 1),
-                "validation pool", progress)  # fmt: skip
-    experts = [expert_order(it, config.seed) for it in train] if config.imitation_batches else []
-    val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1]) for it in val]))
-    base_val = _greedy_costs(baseline, val, 32)
-    if resume is None:
-        best_val = float(base_val.mean())
-    writer = _writer(out)
-    writer.add_scalar("val/lkh_matrix_cost", val_expert, 0)
-    bar = _bar(config.imitation_batches, imitated, progress and imitated < config.imitation_batches, "batch",
-               "imitation")  # fmt: skip
-
-    def state(kind: str) -> dict[str, Any]:
-        s: dict[str, Any] = {"format": CHECKPOINT_FORMAT, "kind": kind, "config": config.to_dict(), "steps": steps,
-                             "imitation_batches": imitated, "epoch": epoch, "best_val": best_val, "wall_s": wall,
-                             "val_lkh_matrix_cost": val_expert, "model": model.state_dict()}  # fmt: skip
-        if kind != "policy":
-            s.update(baseline=baseline.state_dict(), optimizer=optimizer.state_dict(),
-                     rng={"numpy": rng.bit_generator.state, "torch": torch.get_rng_state()})  # fmt: skip
-        return s
-
-    def update(loss: torch.Tensor) -> None:
-        optimizer.zero_grad()
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), config.max_grad_norm)
-        optimizer.step()
-
-    def end_epoch() -> None:
-        nonlocal epoch, base_val, best_val, wall
-        epoch += 1
-        cand_val = _greedy_costs(model, val, 32)
-        if config.baseline == "rollout" and _better(cand_val, base_val, config.alpha):
-            baseline.load_state_dict(model.state_dict())
-            base_val = cand_val
-        wall = time.perf_counter() - started
-        x = imitated + steps
-        writer.add_scalar("val/greedy_cost", float(cand_val.mean()), x)
-        writer.add_scalar("val/baseline_cost", float(base_val.mean()), x)
-        writer.add_scalar("train/distance_weight", float(model.distance_weight.detach()), x)
-        if cand_val.mean() < best_val:
-            best_val = float(cand_val.mean())
-            save_checkpoint(out / "best.pt", state("policy"))
-        save_checkpoint(out / "checkpoints" / f"imitation_{imitated}_steps_{steps}.pt", state("full"))
-        saved = sorted((out / "checkpoints").glob("*.pt"), key=lambda p: p.stat().st_mtime)
-        for old in saved[: -config.keep_checkpoints]:
-            old.unlink()
-        bar.set_postfix(val=f"{cand_val.mean():.4f}", best=f"{best_val:.4f}", lkh=f"{val_expert:.4f}")
-
-    started = time.perf_counter() - wall
-    interrupted = False
-    try:
-        while imitated < config.imitation_batches:  # phase 1: imitate LKH on the matrix (teacher forcing)
-            for _ in range(config.epoch_batches):
-                idx = rng.integers(len(train), size=config.batch_size * config.samples)
-                batch = collate([train[i] for i in idx])
-                forced = model.decode(batch, forced=_padded_orders([experts[i] for i in idx]))
-                loss = -(forced.log_prob / batch.n_goals).mean()
-                update(loss)
-                imitated += 1
-                bar.update(1)
-                writer.add_scalar("imitation/nll_per_goal", float(loss.detach()), imitated)
-                if imitated >= config.imitation_batches:
-                    break
-            end_epoch()
-        bar.close()
-        bar = _bar(config.timesteps, steps, progress, "goal", "reinforce")
-        if steps == 0:
-            for group in optimizer.param_groups:
-                group["lr"] = config.lr
-        while steps < config.timesteps:  # phase 2: REINFORCE on the matrix tour length
-            for _ in range(config.epoch_batches):
-                k = config.samples
-                items = [train[i] for i in rng.integers(len(train), size=config.batch_size) for _ in range(k)]
-                batch = collate(items)
-                sampled = model.decode(batch, greedy=False)
-                if config.baseline == "samples":
-                    cost = sampled.cost.detach().view(-1, k)
-                    base = ((cost.sum(1, keepdim=True) - cost) / (k - 1)).view(-1)
-                else:
-                    with torch.no_grad():
-                        base = baseline.decode(batch, greedy=True).cost
-                advantage = sampled.cost - base
-                update((advantage * sampled.log_prob).mean())
-                n = int(batch.n_goals.sum())
-                steps += n
-                bar.update(n)
-                writer.add_scalar("train/cost", float(sampled.cost.mean()), steps)
-                if steps >= config.timesteps:
-                    break
-            end_epoch()
-    except KeyboardInterrupt:
-        interrupted = True
-        print("interrupted: saving interrupted.pt; best.pt keeps the best policy", file=sys.stderr)
-    wall = time.perf_counter() - started
-    bar.close()
-    writer.close()
-    save_checkpoint(out / ("interrupted.pt" if interrupted else "final.pt"), state("full"))
-    if not (out / "best.pt").exists():
-        save_checkpoint(out / "best.pt", state("policy"))
-    summary = {"algo": "reinforce", "imitation_batches": imitated, "timesteps": steps, "epochs": epoch,
-               "wall_s": wall, "best_val_cost_s": best_val, "val_lkh_matrix_cost_s": val_expert,
-               "interrupted": interrupted, "policy": str(out / "best.pt")}  # fmt: skip
-    write_json(out / "summary.json", summary)
-    return summary
+    return ReinforceTrainer(config, out, resume=resume, progress=progress).learn()
 
 
 class _NullWriter:

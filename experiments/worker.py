@@ -158,13 +158,12 @@ def execute_run(spec: RunSpec, threads: int | None = None) -> RunResult:
     try:
         warm_up()
         instance = _instance(spec.instance)
-        start = time.perf_counter()
         solution = solve(instance, spec.settings["method"], spec.method_options())
         if solution.stats.get("interrupted"):
             raise KeyboardInterrupt
-        # Setup: what the method did before its own clock started (Table II: the candidate set).
-        setup = max(0.0, time.perf_counter() - start - solution.calc_time)
-        times = {"setup_time_s": setup, "search_time_s": solution.calc_time}
+        # calc_time counts the candidates (armtable.planners.solution); setup is that part of it.
+        setup = float(solution.stats.get("candidates_time_s", 0.0))
+        times = {"setup_time_s": setup, "search_time_s": solution.calc_time - setup}
         data = _as_json(solution.to_dict()) if solution.feasible else None  # verify exactly what gets written
         return record_solution(spec, instance, data, _as_json(solution.stats), times)
     except Exception as e:  # a failed run is a result, not a crash of the suite

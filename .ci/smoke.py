@@ -1,0 +1,33 @@
+"""Smoke test of an installed wheel, run from a folder outside the checkout.
+
+The repository's top-level folders (``planners/``, ``envs/``...) must not be importable: only the
+one ``armtable`` namespace is installed. Then: import, make an env, solve obj1 with gm, verify.
+"""
+
+import importlib.util
+import sys
+
+
+def main() -> None:
+    for name in ("planners", "envs", "agents", "experiments"):
+        if importlib.util.find_spec(name) is not None:
+            sys.exit(f"smoke: top-level package {name!r} is importable; only 'armtable' may be installed")
+
+    import gymnasium as gym
+
+    import armtable.envs
+    from armtable.planners import make_options, solve, verify_solution
+    from armtable.planners.problem import paper_instance
+
+    env = gym.make("armtable.envs:armtable/GoalOrdering-v0")
+    obs, _info = env.reset(seed=0)
+    assert obs in env.observation_space, "smoke: observation outside its space"
+    instance = paper_instance("obj1")
+    plan = solve(instance, "gm", make_options("gm", max_orders=1))
+    verdict = verify_solution(instance, plan.to_dict())
+    assert verdict.valid, f"smoke: gm's plan of obj1 is invalid: {verdict.errors}"
+    print(f"smoke: ok ({armtable.envs.__file__}; obj1 gm T = {plan.working_time:.4f} s)")
+
+
+if __name__ == "__main__":
+    main()
