@@ -252,6 +252,18 @@ def _route(
     return nodes, stats
 
 
+def _grid_ratio(angle_step_deg: float, time_limit: float, collisions: str) -> int:
+    """The GTSP grid in fine steps; ValueError naming the bad argument."""
+    ratio = angle_step_deg / _FINE_STEP_DEG
+    if angle_step_deg <= 0 or abs(ratio - round(ratio)) > 1e-9:
+        raise ValueError(f"angle_step_deg must be a positive multiple of {_FINE_STEP_DEG}, got {angle_step_deg}")
+    if not time_limit > 0:
+        raise ValueError(f"time_limit must be > 0 s, got {time_limit}")
+    if collisions not in _ENCODINGS:
+        raise ValueError(f"collisions must be one of {_ENCODINGS}, got {collisions!r}")
+    return round(ratio)
+
+
 def solve_gtsp(
     instance: Instance,
     *,
@@ -273,17 +285,11 @@ def solve_gtsp(
     (see the module docstring). ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph`
     of ``instance`` (None: built here).
     """
-    ratio = angle_step_deg / _FINE_STEP_DEG
-    if angle_step_deg <= 0 or abs(ratio - round(ratio)) > 1e-9:
-        raise ValueError(f"angle_step_deg must be a positive multiple of {_FINE_STEP_DEG}, got {angle_step_deg}")
-    if not time_limit > 0:
-        raise ValueError(f"time_limit must be > 0 s, got {time_limit}")
-    if collisions not in _ENCODINGS:
-        raise ValueError(f"collisions must be one of {_ENCODINGS}, got {collisions!r}")
+    ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
     graph = build_graph(instance) if graph is None else graph
     n_goals = len(instance.goals)
-    angle_idx = np.arange(0, len(graph.candidates.angles), round(ratio))
+    angle_idx = np.arange(0, len(graph.candidates.angles), ratio)
     selections, widened = reduced_selections(graph, n_goals, angle_idx, one_branch)
     settings = {
         "name": "gtsp",

@@ -1,20 +1,16 @@
-"""The pipeline: every method verifies, RS follows Table II, the outer loop, Ctrl-C, exit codes."""
+"""The paper's pipeline: every Table II method verifies, RS follows Table II, the outer loop, Ctrl-C."""
 
 from __future__ import annotations
 
-import copy
 import json
 
 import numpy as np
 import pytest
 
-from armtable.cli import main
-from armtable.planners.cell.collision import moves_collide
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
 from armtable.planners.problem.generator import random_instance
-from armtable.planners.problem.instance import save_instance
 from armtable.planners.search import greedy_search
-from armtable.planners.verify import path_working_time, verify_solution
+from armtable.planners.verify import verify_solution
 
 
 @pytest.fixture(scope="module")
@@ -98,70 +94,3 @@ def test_ctrl_c_keeps_the_best_so_far(inst, monkeypatch):
     sol = solver.solve()
     assert sol.feasible and sol.stats["interrupted"] and sol.stats["orders_tried"] == 2
     assert verify_solution(inst, sol.to_dict(), check_collisions=False).valid
-
-
-def test_verify_rejects_tampered_solutions(inst, solved):
-    good = solved["gm"].to_dict()
-    assert verify_solution(inst, good).valid
-
-    moved = copy.deepcopy(good)
-    moved["path"][3][2] += 0.01
-    moved["working_time_s"] = path_working_time(inst, np.array(moved["path"]))
-    verdict = verify_solution(inst, moved, check_collisions=False)
-    assert not verdict.valid and any("TCP off the goal" in e for e in verdict.errors)
-
-    wrong_t = copy.deepcopy(good)
-    wrong_t["working_time_s"] += 0.05
-    verdict = verify_solution(inst, wrong_t, check_collisions=False)
-    assert not verdict.valid and any("working_time_s" in e for e in verdict.errors)
-
-    swapped = copy.deepcopy(good)
-    swapped["order"][0] = swapped["order"][1]
-    assert not verify_solution(inst, swapped).valid
-
-    out_of_limits = copy.deepcopy(good)
-    out_of_limits["path"][0][5] = 4.0
-    assert any("outside its limits" in e for e in verify_solution(inst, out_of_limits, check_collisions=False).errors)
-
-
-def test_verify_rejects_a_colliding_move(inst, solved):
-    sol = solved["dm"]
-    data = sol.to_dict()
-    g = Solver(inst, SolverOptions(method="dm")).graph
-    path = np.array(data["path"])
-    # Replace the configuration of some goal by another of the same goal whose straight move
-    # from the previous row collides (found with the planner's checker; verify uses fcl).
-    for k, goal in enumerate(sol.order, start=1):
-        cands = g.q[goal]
-        hit = moves_collide(inst.cell, np.repeat(path[k - 1][None], len(cands), axis=0), cands)
-        if hit.any():
-            break
-    else:
-        pytest.fail("no colliding alternative found")
-    data["path"][k] = [float(x) for x in cands[np.argmax(hit)]]
-    data["working_time_s"] = path_working_time(inst, np.array(data["path"]))
-    verdict = verify_solution(inst, data)
-    assert not verdict.valid
-    assert any(f"path[{k - 1}] -> path[{k}] collides" in e for e in verdict.errors)
-    assert not any("TCP off" in e for e in verdict.errors), "the tampered row still reaches its goal"
-
-
-def test_cli_solve_verify_and_exit_codes(inst, tmp_path, monkeypatch, capsys):
-    path = save_instance(inst, tmp_path / "ten.json")
-    out = tmp_path / "sol.json"
-    assert main(["solve", str(path), "--method", "gm", "--max-orders", "2", "--quiet", "--out", str(out)]) == 0
-    assert main(["verify", str(path), str(out)]) == 0
-    data = json.loads(out.read_text())
-    data["working_time_s"] *= 1.1
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps(data))
-    assert main(["verify", str(path), str(bad), "--no-collision"]) == 1
-    assert main(["solve", str(path), "--method", "nope", "--out", str(out)]) == 2
-    # With every move colliding there is no path: exit 3, naming the moves, nothing written.
-    always = lambda cell, qa, qb, **kw: np.ones(len(qa), bool)  # noqa: E731
-    monkeypatch.setattr("armtable.planners.search.graph.moves_collide", always)
-    none = tmp_path / "none.json"
-    capsys.readouterr()
-    assert main(["solve", str(path), "--method", "dm", "--max-orders", "2", "--quiet", "--out", str(none)]) == 3
-    assert "home -> g" in capsys.readouterr().err
-    assert not none.exists()

@@ -1,0 +1,69 @@
+"""The verifier: a tampered plan (TCP off, T wrong, order broken, joint limits, a colliding move) is rejected."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from armtable.planners.cell.collision import moves_collide
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.verify import path_working_time, verify_solution
+
+
+@pytest.fixture(scope="module")
+def inst():
+    return random_instance(10, np.random.default_rng(5), name="ten")
+
+
+@pytest.fixture(scope="module")
+def solved(inst):
+    return {m: Solver(inst, SolverOptions(method=m, time_limit=60, max_orders=4)).solve() for m in ("gm", "dm")}
+
+
+def test_verify_rejects_tampered_solutions(inst, solved):
+    good = solved["gm"].to_dict()
+    assert verify_solution(inst, good).valid
+
+    moved = copy.deepcopy(good)
+    moved["path"][3][2] += 0.01
+    moved["working_time_s"] = path_working_time(inst, np.array(moved["path"]))
+    verdict = verify_solution(inst, moved, check_collisions=False)
+    assert not verdict.valid and any("TCP off the goal" in e for e in verdict.errors)
+
+    wrong_t = copy.deepcopy(good)
+    wrong_t["working_time_s"] += 0.05
+    verdict = verify_solution(inst, wrong_t, check_collisions=False)
+    assert not verdict.valid and any("working_time_s" in e for e in verdict.errors)
+
+    swapped = copy.deepcopy(good)
+    swapped["order"][0] = swapped["order"][1]
+    assert not verify_solution(inst, swapped).valid
+
+    out_of_limits = copy.deepcopy(good)
+    out_of_limits["path"][0][5] = 4.0
+    assert any("outside its limits" in e for e in verify_solution(inst, out_of_limits, check_collisions=False).errors)
+
+
+def test_verify_rejects_a_colliding_move(inst, solved):
+    sol = solved["dm"]
+    data = sol.to_dict()
+    g = Solver(inst, SolverOptions(method="dm")).graph
+    path = np.array(data["path"])
+    # Replace the configuration of some goal by another of the same goal whose straight move
+    # from the previous row collides (found with the planner's checker; verify uses fcl).
+    for k, goal in enumerate(sol.order, start=1):
+        cands = g.q[goal]
+        hit = moves_collide(inst.cell, np.repeat(path[k - 1][None], len(cands), axis=0), cands)
+        if hit.any():
+            break
+    else:
+        pytest.fail("no colliding alternative found")
+    data["path"][k] = [float(x) for x in cands[np.argmax(hit)]]
+    data["working_time_s"] = path_working_time(inst, np.array(data["path"]))
+    verdict = verify_solution(inst, data)
+    assert not verdict.valid
+    assert any(f"path[{k - 1}] -> path[{k}] collides" in e for e in verdict.errors)
+    assert not any("TCP off" in e for e in verdict.errors), "the tampered row still reaches its goal"
