@@ -105,9 +105,9 @@ def test_features_describe_the_instance(small_instances):
     assert np.allclose(item.distance, item.distance.T) and np.all(np.diag(item.distance) == 0)
     assert np.all(item.features[1:, 6:11].sum(1) == 1) and item.features[0, 11] == 1
     # Row 0 of the matrix is the cheapest move from home: never above the home move to any candidate.
-    from armtable.planners.methods.paper import Solver, SolverOptions
+    from armtable.planners.search import build_graph
 
-    graph = Solver(inst, SolverOptions(method="gm")).graph
+    graph = build_graph(inst)
     for g in range(inst.n_goals):
         q = graph.vertices(g)
         direct = np.max(np.abs(q - graph.home) / graph.max_speed, axis=1).min()

@@ -24,6 +24,7 @@ def results(pointer_run, small_instances, tmp_path_factory):
     return out, rows
 
 
+@pytest.mark.slow
 def test_every_result_is_a_verified_solution_file_beside_the_csv(results, small_instances):
     out, rows = results
     # 3 baselines x 2 placements + the pointer x 2 decodes x 2 placements, on each instance

@@ -14,6 +14,8 @@ from armtable.agents.policies import PPOOrderingAgent, PPOTableAngleAgent, load_
 from armtable.agents.ppo import PPOConfig, train_ppo
 from armtable.planners.verify import verify_solution
 
+pytestmark = pytest.mark.slow  # MaskablePPO training runs
+
 
 def _tiny(env: str, **changes) -> PPOConfig:
     base = dict(env=env, timesteps=128, n_goals=(4, 5), max_goals=8, pool_size=2, eval_pool_size=1, n_steps=64,

@@ -16,6 +16,8 @@ from armtable.agents.reinforce import load_attention, train_reinforce
 from armtable.envs.generator import RandomInstanceGenerator
 from tests.agents.conftest import tiny_config
 
+pytestmark = pytest.mark.slow  # REINFORCE training runs
+
 
 def _tour_cost(distance: np.ndarray, order) -> float:
     tour = [0, *[g + 1 for g in order], 0]

@@ -41,6 +41,7 @@ def _make_goal_ordering(generator):  # module level: picklable for the worker pr
     return lambda: gym.make("armtable/GoalOrdering-v0", generator=generator, max_goals=8)
 
 
+@pytest.mark.slow
 def test_subproc_vec_env_and_maskable_ppo(pool):
     from sb3_contrib import MaskablePPO
 

@@ -8,6 +8,8 @@ from armtable.experiments.records import read_results
 from armtable.experiments.runner import run_suite
 from armtable.planners.fileio import read_json
 
+pytestmark = pytest.mark.slow  # Ray: starts a local cluster
+
 pytest.importorskip("ray", reason="ray is not installed (pip install 'armtable[ray]')")
 
 

@@ -46,6 +46,7 @@ def test_tiny_suite_end_to_end(local_run):
     assert "| gm |" in (local_run / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_finished_runs_and_a_rerun_completes_the_rest(tiny_suite, local_run, tmp_path):
     out = tmp_path / "out"
     first: list[str] = []
@@ -104,6 +105,7 @@ methods:
     assert "nn_dm" in (tmp_path / "out" / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_joint_and_peer_entries_run_beside_the_paper_methods_and_verify(tmp_path):
     suite = tmp_path / "beyond.yaml"
     suite.write_text("""\

@@ -10,6 +10,7 @@ import pytest
 from armtable.planners.cell.collision import moves_collide
 from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import build_graph
 from armtable.planners.verify import path_working_time, verify_solution
 
 
@@ -50,7 +51,7 @@ def test_verify_rejects_tampered_solutions(inst, solved):
 def test_verify_rejects_a_colliding_move(inst, solved):
     sol = solved["dm"]
     data = sol.to_dict()
-    g = Solver(inst, SolverOptions(method="dm")).graph
+    g = build_graph(inst)
     path = np.array(data["path"])
     # Replace the configuration of some goal by another of the same goal whose straight move
     # from the previous row collides (found with the planner's checker; verify uses fcl).

@@ -11,10 +11,11 @@ import pytest
 pytest.importorskip("ortools")
 
 from armtable.planners.methods.gtsp import COST_SCALE, solve_gtsp
-from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.problem.generator import random_instance
-from armtable.planners.search import HOME
+from armtable.planners.search import HOME, build_graph
 from armtable.planners.verify import verify_solution
+
+pytestmark = pytest.mark.slow  # OR-Tools routing searches
 
 
 @pytest.fixture(scope="module")
@@ -72,7 +73,7 @@ def test_defaults_repair_a_colliding_tour(small, small_defaults):
 
 def brute_force(instance, angle_step_deg: float, one_branch: bool) -> tuple[int, float]:
     """Min (colliding moves, T) over every order x every node choice of the reduced graph."""
-    graph = Solver(instance, SolverOptions(method="dm")).graph
+    graph = build_graph(instance)
     n = len(instance.goals)
     angle_idx = np.arange(0, len(graph.candidates.angles), round(angle_step_deg / 5.0))
     sel = {HOME: np.zeros(1, dtype=int)} | {g: graph.select(g, angle_idx, one_branch=one_branch) for g in range(n)}

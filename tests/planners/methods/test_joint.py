@@ -83,6 +83,7 @@ def test_double_bridge_is_a_seeded_permutation():
     assert a == double_bridge(order, np.random.default_rng(5))
 
 
+@pytest.mark.slow
 def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     sol = JointOptimizer(
         inst,
@@ -104,6 +105,7 @@ def test_joint_improves_or_keeps_the_start_and_verifies(inst):
     assert verdict.valid, verdict.errors
 
 
+@pytest.mark.slow
 def test_joint_is_deterministic_for_a_seed(inst):
     options = JointOptions(start_method="gm", start_max_orders=2, max_kicks=3, segment_evaluations=20, seed=4)
     a = JointOptimizer(inst, options).solve()
@@ -117,6 +119,7 @@ def test_robotsp_peer_verifies(inst):
     assert verify_solution(inst, sol.to_dict()).valid
 
 
+@pytest.mark.slow
 def test_cli_joint_is_reproducible_with_max_kicks(inst, tmp_path):
     import json
 
