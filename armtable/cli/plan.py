@@ -103,7 +103,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks")
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin")
 
 
 def _solve_options(args: argparse.Namespace) -> object:
@@ -124,25 +124,25 @@ def _solve_options(args: argparse.Namespace) -> object:
             continue
         if name not in known:
             raise InputError(where, flag, f"{args.method} has no such option")
-        if value is not True and value < 0:
+        if isinstance(value, int | float) and not isinstance(value, bool) and value < 0:
             raise InputError(where, flag, f"must be >= 0, got {value}")
         fields[name] = value
     try:
         return make_options(args.method, from_cli=True, **fields)
     except ValueError as exc:
-        raise InputError(where, "--method", str(exc)) from None
+        raise InputError(where, "options", str(exc)) from None
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     from armtable.planners.fileio import write_json
     from armtable.planners.methods import solve
-    from armtable.planners.search import build_graph
+    from armtable.planners.methods.registry import graph_for
 
     options = _solve_options(args)
     instance = resolve_instance(args.instance)
     progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
-    graph = build_graph(instance)  # one graph for the method and the bound
+    graph = graph_for(instance, options)  # one graph for the method and the bound
     solution = solve(instance, args.method, options, progress, graph=graph)
     if not solution.feasible:
         failed = solution.stats.get("failed_moves", {})
@@ -264,6 +264,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
     )
+    so.add_argument("--collision", choices=["sampled", "certified"],
+                    help="what a collision-free move is: sampled (every 1 degree, the paper's; the default) or"
+                    " certified (every configuration of the move; Table II methods and joint)")  # fmt: skip
+    so.add_argument("--margin", type=float, help="certified: clearance (m) every arm link but the tool keeps")
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")

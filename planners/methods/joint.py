@@ -45,6 +45,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
 from armtable.planners.ordering import matrix_tour_order
 from armtable.planners.problem.instance import Instance
@@ -70,6 +71,8 @@ class JointOptions:
         before giving up on improving by segment moves (0: none).
     window : the largest segment length and relocation distance of a segment move (positions).
     max_kicks : stop after this many kicks (None: until the time limit).
+    collision, margin : what a collision-free move is, as in
+        :class:`~armtable.planners.methods.paper.SolverOptions`.
     """
 
     time_limit: float = 60.0
@@ -81,6 +84,8 @@ class JointOptions:
     segment_evaluations: int = 0
     window: int = 12
     max_kicks: int | None = None
+    collision: str = "sampled"
+    margin: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.time_limit > 0:
@@ -93,6 +98,7 @@ class JointOptions:
                 raise ValueError(f"{name} must be >= 0, got {value}")
         if self.window < 2:
             raise ValueError(f"window must be >= 2 positions, got {self.window}")
+        check_collision_mode(self.collision, self.margin)
 
 
 class OrderTables:
@@ -236,6 +242,8 @@ class JointOptimizer:
                 time_limit=start_limit,
                 seed=self.options.seed,
                 max_orders=self.options.start_max_orders,
+                collision=self.options.collision,
+                margin=self.options.margin,
             ),
             graph,
         )

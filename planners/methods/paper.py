@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
@@ -87,6 +88,9 @@ class SolverOptions:
     via_points : when a move has no collision-free straight line at all, route it through a
         via point (the arm's home pose above the workpiece, at any table angle) instead of
         giving up on the order.
+    collision : ``"sampled"`` (the paper's 1-degree samples) or ``"certified"`` (every
+        configuration of a move): what a collision-free move is (:mod:`armtable.planners.cell.moves`).
+    margin : clearance (m) every arm link but the tool keeps from the table side (certified only).
     """
 
     method: str = "rs_dm1"
@@ -96,6 +100,8 @@ class SolverOptions:
     max_orders: int | None = None
     spin_step: float = SPIN_STEP
     via_points: bool = True
+    collision: str = "sampled"
+    margin: float = 0.0
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -104,6 +110,7 @@ class SolverOptions:
             raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
         if not 0 < self.spin_step <= 2 * np.pi:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
+        check_collision_mode(self.collision, self.margin)
 
 
 class Solver:
@@ -122,11 +129,15 @@ class Solver:
         self.options = options or SolverOptions()
         self.method = METHODS[self.options.method]
         if graph is None:
-            graph = build_graph(instance, self.method.step, self.options.spin_step)
+            opts = self.options
+            graph = build_graph(instance, self.method.step, opts.spin_step, collision=opts.collision,
+                                margin=opts.margin)  # fmt: skip
         elif not np.allclose(np.diff(graph.candidates.angles[:2]), self.method.step) or (
             graph.spin_step != self.options.spin_step
         ):
             raise ValueError("the graph was built with another table step or spin step than the method's")
+        elif (graph.collision, graph.margin) != (self.options.collision, self.options.margin):
+            raise ValueError("the graph was built with another collision mode or margin than the method's")
         self.graph = graph
         self.candidates = graph.candidates
         self.angles = graph.candidates.angles

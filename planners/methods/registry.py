@@ -18,10 +18,11 @@ from armtable.planners.methods.joint import JointOptions
 from armtable.planners.methods.paper import METHODS, SolverOptions
 from armtable.planners.methods.robotsp import RobotspOptions
 from armtable.planners.problem.instance import Instance
-from armtable.planners.search import SearchGraph
+from armtable.planners.search import SearchGraph, build_graph
 from armtable.planners.solution import Solution
 
-__all__ = ["ALL_METHODS", "REGISTRY", "MethodSpec", "check_method", "make_options", "method_fields", "solve"]
+__all__ = ["ALL_METHODS", "REGISTRY", "MethodSpec", "check_method", "graph_for", "make_options", "method_fields",
+           "solve"]  # fmt: skip
 
 #: A method's run function: instance, options, prebuilt graph (or None), progress printer.
 RunFn = Callable[[Instance, Any, SearchGraph | None, Callable[[str], None] | None], Solution]
@@ -119,6 +120,12 @@ def make_options(method: str, *, from_cli: bool = False, **fields: Any) -> Any:
     if unknown:
         raise ValueError(f"{method} has no option {unknown[0]!r}; known: {', '.join(sorted(known))}")
     return spec.options(method=method, **fields) if spec.takes_method else spec.options(**fields)
+
+
+def graph_for(instance: Instance, options: Any) -> SearchGraph:
+    """The search graph that ``options`` (any method's) searches: the fine grid, its collision mode."""
+    return build_graph(instance, collision=getattr(options, "collision", "sampled"),
+                       margin=getattr(options, "margin", 0.0))  # fmt: skip
 
 
 def solve(

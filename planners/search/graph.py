@@ -20,8 +20,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armtable.planners.cell.collision import CellBoxes, configurations_collide, moves_collide
+from armtable.planners.cell.collision import CellBoxes, configurations_collide
 from armtable.planners.cell.model import Cell
+from armtable.planners.cell.moves import check_collision_mode, moves_collide_in_mode
 from armtable.planners.problem.candidates import FINE_STEP, CandidateSet, goal_candidates, table_angles
 from armtable.planners.problem.instance import Instance
 
@@ -82,7 +83,8 @@ class SearchGraph:
     and how it ranks among the branches of that angle (0 = the branch closest to home in move
     time, the one a single-branch search keeps). Goals flagged in ``free_spin`` also get their
     configurations turned about the approach axis in steps of ``spin_step`` (rad), as extra
-    redundancy.
+    redundancy. A move's verdict follows ``collision`` (``"sampled"`` or ``"certified"``) and
+    ``margin`` (m, certified only): :mod:`armtable.planners.cell.moves`.
     """
 
     cell: Cell
@@ -90,6 +92,8 @@ class SearchGraph:
     candidates: CandidateSet
     free_spin: np.ndarray | None = None
     spin_step: float = SPIN_STEP
+    collision: str = "sampled"
+    margin: float = 0.0
     q: list[np.ndarray] = field(init=False)
     via_q: np.ndarray = field(init=False)
     angle_index: list[np.ndarray] = field(init=False)
@@ -101,6 +105,7 @@ class SearchGraph:
     _costs: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
 
     def __post_init__(self) -> None:
+        check_collision_mode(self.collision, self.margin)
         self.home = np.asarray(self.home, dtype=float)
         self._boxes = CellBoxes.of(self.cell)
         speed = self.cell.max_speed
@@ -195,11 +200,16 @@ class SearchGraph:
             self._state[(goal_b, goal_a)] = m.T  # a straight move is the same both ways: one buffer
         return self._state[key]
 
+    def _collide(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        """``(M,)`` verdicts of moves ``q_a -> q_b`` in the graph's collision mode (True = collides)."""
+        return moves_collide_in_mode(self.cell, q_a, q_b, collision=self.collision, margin=self.margin,
+                                     boxes=self._boxes)  # fmt: skip
+
     def check(self, requests: Sequence[tuple[int, int, np.ndarray, np.ndarray]]) -> list[np.ndarray]:
         """Collision verdicts for batches of moves ``(goal_a, goal_b, idx_a, idx_b)``.
 
         Returns, per request, a bool array (True = collides). Moves not checked before are
-        checked together in one call of :func:`armtable.planners.cell.collision.moves_collide`.
+        checked together in one call of the graph's move check (:mod:`armtable.planners.cell.moves`).
         """
         pending_a, pending_b, where = [], [], []
         for r, (ga, gb, ia, ib) in enumerate(requests):
@@ -214,7 +224,7 @@ class SearchGraph:
                 pending_b.append(self.vertices(gb)[pairs[:, 1]])
                 where.append((r, pairs))
         if pending_a:
-            hit = moves_collide(self.cell, np.concatenate(pending_a), np.concatenate(pending_b), boxes=self._boxes)
+            hit = self._collide(np.concatenate(pending_a), np.concatenate(pending_b))
             self.checks += len(hit)
             lo = 0
             for r, pairs in where:
@@ -234,7 +244,7 @@ class SearchGraph:
         if len(todo):
             q_a = np.array([self.vertices(moves[m][0])[moves[m][1]] for m in todo])
             q_b = np.array([self.vertices(moves[m][2])[moves[m][3]] for m in todo])
-            hit = moves_collide(self.cell, q_a, q_b, boxes=self._boxes)
+            hit = self._collide(q_a, q_b)
             self.checks += len(hit)
             for m, h in zip(todo.tolist(), hit.tolist(), strict=True):
                 ga, va, gb, vb = moves[m]
@@ -264,17 +274,21 @@ def finish_path(graph: SearchGraph, goals: list[int], chosen: list[int], rounds:
     return SearchResult(path=path, vertices=chosen[1:-1], working_time=working_time, lazy_rounds=rounds)
 
 
-def build_graph(instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP) -> SearchGraph:
+def build_graph(
+    instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP, *, collision: str = "sampled",
+    margin: float = 0.0,
+) -> SearchGraph:
     """The search graph of ``instance``: every candidate on the table grid ``step`` (rad).
 
     IK of every goal at every table angle, the static collision filter, and the vertex layout;
     the one builder that methods, bounds, envs and agents use. ``build_time`` (s) records what it
-    cost, so a method given a prebuilt graph still counts it in its calc time.
+    cost, so a method given a prebuilt graph still counts it in its calc time. ``collision`` and
+    ``margin`` (m) define a collision-free move (:mod:`armtable.planners.cell.moves`).
     """
     clock = time.perf_counter()
     cell = instance.cell
     angles = table_angles(cell.table.lower, cell.table.upper, step)
     candidates = goal_candidates(cell, instance.goal_poses(), angles)
-    graph = SearchGraph(cell, np.asarray(instance.home), candidates, instance.free_spin(), spin_step)
+    graph = SearchGraph(cell, np.asarray(instance.home), candidates, instance.free_spin(), spin_step, collision, margin)
     graph.build_time = time.perf_counter() - clock
     return graph

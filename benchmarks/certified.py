@@ -1,0 +1,136 @@
+"""The certified move check against the 1-degree sampler, on the moves DM actually checks.
+
+    python -m benchmarks.certified [--object obj3] [--method dm] [--max-moves 5000] [--repeat 3]
+
+Records every batch of moves that one search of the reference order sends to
+:func:`armtable.planners.cell.collision.moves_collide` (free and colliding, as they come), then times both
+checks on the same batches in the same run, after a numba warm-up: moves/s of each, the ratio,
+how often the verdicts differ (the certified check is never less safe; where it says colliding
+and the sampler free, the move grazes within ``tol`` or collides between samples), and the
+work per move (samples vs. examined configurations). Run it with ``NUMBA_NUM_THREADS=1`` for
+single-core numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from armtable.planners.cell.certified import certified_moves_collide, move_clearance
+from armtable.planners.cell.collision import CellBoxes, move_sample_counts, moves_collide
+from armtable.planners.fileio import write_json
+from armtable.planners.methods.paper import Solver, SolverOptions
+from armtable.planners.problem.generator import paper_instance
+
+Batches = list[tuple[np.ndarray, np.ndarray]]
+
+
+def record_moves(object_name: str, method: str) -> tuple[Solver, Batches]:
+    """The solver and every batch ``(q_a, q_b)`` ``(M, 7)`` its search of the reference order checked."""
+    solver = Solver(paper_instance(object_name), SolverOptions(method=method))
+    batches: Batches = []
+    graph = solver.graph
+    original = graph._collide
+
+    def recording(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        batches.append((np.array(q_a, dtype=float), np.array(q_b, dtype=float)))
+        return original(q_a, q_b)
+
+    graph._collide = recording  # type: ignore[method-assign]
+    try:
+        solver.solve_order(solver.order_for(solver.reference_cluster_order()))
+    finally:
+        graph._collide = original  # type: ignore[method-assign]
+    return solver, batches
+
+
+def limit(batches: Batches, max_moves: int) -> Batches:
+    """The first batches, cut so that they hold at most ``max_moves`` moves in all."""
+    out, total = [], 0
+    for q_a, q_b in batches:
+        take = min(len(q_a), max_moves - total)
+        if take <= 0:
+            break
+        out.append((q_a[:take], q_b[:take]))
+        total += take
+    return out
+
+
+def best_time(check: Callable[[np.ndarray, np.ndarray], np.ndarray], batches: Batches, repeat: int) -> float:
+    """Smallest wall time (s) of ``repeat`` passes of ``check`` over all batches."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for q_a, q_b in batches:
+            check(q_a, q_b)
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--object", default="obj3")
+    parser.add_argument("--method", default="dm")
+    parser.add_argument("--max-moves", type=int, default=5000)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--out", help="also write the numbers as JSON (atomically)")
+    args = parser.parse_args()
+
+    solver, batches = record_moves(args.object, args.method)
+    batches = limit(batches, args.max_moves)
+    cell = solver.instance.cell
+    boxes = CellBoxes.of(cell)
+    q_a, q_b = np.concatenate([b[0] for b in batches]), np.concatenate([b[1] for b in batches])
+    n = len(q_a)
+
+    def sampler(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return moves_collide(cell, a, b, boxes=boxes)
+
+    def certified(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return certified_moves_collide(cell, a, b, boxes=boxes)
+
+    for check in (sampler, certified):  # numba warm-up (compile or load the cache), both paths
+        check(q_a[:8], q_b[:8])
+        check(q_a[:200], q_b[:200])
+    hit_s, hit_c = sampler(q_a, q_b), certified(q_a, q_b)
+    assert not (hit_s & ~hit_c).any(), "the certified check must never be less safe than the sampler"
+    report = move_clearance(cell, q_a, q_b, boxes=boxes, fraction=1.0)
+    median = np.median([len(b[0]) for b in batches])
+    print(
+        f"{args.object} {args.method}: {n} moves in {len(batches)} batches (median {median:.0f}), "
+        f"{hit_s.mean():.1%} colliding (sampler), {hit_c.mean():.1%} (certified); "
+        f"certified colliding but sampler free: {(hit_c & ~hit_s).sum()}"
+    )
+    extra = hit_c & ~hit_s  # certified colliding, sampler free: a collision between samples, or a graze
+    between = moves_collide(cell, q_a[extra], q_b[extra], boxes=boxes, step=np.deg2rad(0.05)) if extra.any() else []
+    print(f"of those, colliding at 0.05-degree samples: {int(np.sum(between))}; the rest pass within the tolerance")
+    free = ~hit_c
+    print(
+        f"work per move: sampler {np.mean(move_sample_counts(q_a, q_b) + 1):.1f} samples (at most); certified "
+        f"{report.evaluations.mean():.1f} configurations ({report.evaluations[free].mean():.1f} on free moves, "
+        f"{report.evaluations[~free].mean():.1f} on colliding)"
+    )
+    rows = []
+    for label, runs in (("batches as recorded", batches), ("one batch", [(q_a, q_b)])):
+        t_s = best_time(sampler, runs, args.repeat)
+        t_c = best_time(certified, runs, args.repeat)
+        rows.append((label, n / t_s, n / t_c, t_s / t_c))
+    print(f"{'':>20} {'sampler [moves/s]':>18} {'certified [moves/s]':>20} {'ratio':>6}")
+    for label, rs, rc, ratio in rows:
+        print(f"{label:>20} {rs:18,.0f} {rc:20,.0f} {ratio:6.2f}")
+    if args.out:
+        write_json(args.out, {
+            "object": args.object, "method": args.method, "moves": n, "batches": len(batches),
+            "colliding_sampler": float(hit_s.mean()), "colliding_certified": float(hit_c.mean()),
+            "certified_only_colliding": int(extra.sum()), "of_those_colliding_at_0_05_deg": int(np.sum(between)),
+            "rows": [{"batching": label, "sampler_moves_per_s": rs, "certified_moves_per_s": rc, "ratio": ratio}
+                     for label, rs, rc, ratio in rows],
+        })  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,384 @@
+"""Compiled kernels (numba) of the certified move check of :mod:`armtable.planners.cell.certified`.
+
+Conservative advancement over the segment parameter ``s`` in [0, 1]: an interval ``[lo, hi]`` is
+certified from its midpoint ``m``, where every box pair gets a lower bound ``d`` on its distance
+(the largest separating-axis gap over the 15 unit axes, or the centre-to-box distance less the
+arm box's half diagonal). A pair whose points approach by at most ``D(r)`` metres within
+``|s - m| <= r`` keeps a clearance of at least ``d - margin - D(r)`` there, so that ball is free
+with clearance above the margin when ``D(r) <= d - margin - tol / 2`` for every pair. ``D`` is
+the smaller of two bounds: ``V r`` with the move's global per-pair speed ``V`` (lever arms valid
+at every configuration, world frame), and ``a1 r + a2 r^2 / 2`` with lever arms measured at
+``m`` (table frame, where the table-side boxes stand still) plus their possible growth.
+Uncovered parts of the interval are queued (breadth first while the queue is short, so that
+colliding moves are found by coarse probes, then depth first). A pair whose bound is at most
+``margin + tol`` ends the move as colliding.
+
+Link frames follow :func:`armtable.planners.cell.collision_kernel._config_collides` (the same OPW chain, the
+same helpers). Units: metres, radians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from armtable.planners.cell.collision_kernel import _matvec, _rot_mul
+
+__all__ = ["certified_moves_kernel", "certified_moves_serial", "pair_gaps_kernel"]
+
+#: Capacity of the interval queue of one move; past half of it the queue is worked depth first.
+QUEUE: int = 512
+#: Cross-product axes shorter than this (sine of the angle between the two edges) are skipped.
+MIN_AXIS: float = 1e-3
+
+
+@njit(cache=True)
+def _link_frames(q, opw, offsets, Rl, pl, t):
+    """Rotations ``Rl`` (8, 3, 3) and origins ``pl`` (8, 3) of ARM_LINKS in the base for ``q`` (7,)."""
+    a1, a2, b, c1, c2, c3, c4, tool = opw[0], opw[1], opw[2], opw[3], opw[4], opw[5], opw[6], opw[7]
+    for k in range(6):
+        t[k] = q[k + 1] - offsets[k]
+    for i in range(3):
+        for j in range(3):
+            Rl[0, i, j] = 1.0 if i == j else 0.0
+        pl[0, i] = 0.0
+        pl[1, i] = 0.0
+    _rot_mul(Rl[0], 2, t[0], Rl[1])
+    x, y, z = _matvec(Rl[1], a1, b, c1)
+    pl[2, 0], pl[2, 1], pl[2, 2] = x, y, z
+    _rot_mul(Rl[1], 1, t[1], Rl[2])
+    x, y, z = _matvec(Rl[2], 0.0, 0.0, c2)
+    pl[3, 0], pl[3, 1], pl[3, 2] = pl[2, 0] + x, pl[2, 1] + y, pl[2, 2] + z
+    _rot_mul(Rl[2], 1, t[2], Rl[3])
+    x, y, z = _matvec(Rl[3], a2, 0.0, c3)
+    pl[4, 0], pl[4, 1], pl[4, 2] = pl[3, 0] + x, pl[3, 1] + y, pl[3, 2] + z
+    _rot_mul(Rl[3], 2, t[3], Rl[4])
+    pl[5, 0], pl[5, 1], pl[5, 2] = pl[4, 0], pl[4, 1], pl[4, 2]
+    _rot_mul(Rl[4], 1, t[4], Rl[5])
+    x, y, z = _matvec(Rl[5], 0.0, 0.0, c4)
+    pl[6, 0], pl[6, 1], pl[6, 2] = pl[5, 0] + x, pl[5, 1] + y, pl[5, 2] + z
+    _rot_mul(Rl[5], 2, t[5], Rl[6])
+    for i in range(3):
+        for j in range(3):
+            Rl[7, i, j] = Rl[6, i, j]
+    x, y, z = _matvec(Rl[6], 0.0, 0.0, tool)
+    pl[7, 0], pl[7, 1], pl[7, 2] = pl[6, 0] + x, pl[6, 1] + y, pl[6, 2] + z
+
+
+@njit(cache=True)
+def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
+    """Largest separating-axis gap (m) of two boxes over the 15 unit axes: a distance lower bound.
+
+    Boxes: centres (3,), rotations (3, 3) (columns = axes), half sizes (3,). Stops as soon as a
+    gap reaches ``enough``. Non-positive when no axis separates them (they overlap; the value is
+    then not the largest negative gap, cross axes that do not separate being skipped). ``R`` and
+    ``AbsR`` (3, 3) are scratch buffers.
+    """
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
+            AbsR[i, j] = abs(R[i, j])
+    d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
+    t0 = Ra[0, 0] * d0 + Ra[1, 0] * d1 + Ra[2, 0] * d2
+    t1 = Ra[0, 1] * d0 + Ra[1, 1] * d1 + Ra[2, 1] * d2
+    t2 = Ra[0, 2] * d0 + Ra[1, 2] * d1 + Ra[2, 2] * d2
+    best = -np.inf
+    # Face normals of a.
+    for i in range(3):
+        ti = t0 if i == 0 else (t1 if i == 1 else t2)
+        g = abs(ti) - ha[i] - (AbsR[i, 0] * hb[0] + AbsR[i, 1] * hb[1] + AbsR[i, 2] * hb[2])
+        if g > best:
+            best = g
+            if best >= enough:
+                return best
+    # Face normals of b.
+    for j in range(3):
+        g = abs(t0 * R[0, j] + t1 * R[1, j] + t2 * R[2, j])
+        g -= AbsR[0, j] * ha[0] + AbsR[1, j] * ha[1] + AbsR[2, j] * ha[2] + hb[j]
+        if g > best:
+            best = g
+            if best >= enough:
+                return best
+    # Edge cross products A_i x B_j, length sqrt(1 - R_ij^2) (i1 = i+1, i2 = i+2 cyclic).
+    for i in range(3):
+        i1 = (i + 1) % 3
+        i2 = (i + 2) % 3
+        ti1 = t0 if i1 == 0 else (t1 if i1 == 1 else t2)
+        ti2 = t0 if i2 == 0 else (t1 if i2 == 1 else t2)
+        for j in range(3):
+            s2 = 1.0 - R[i, j] * R[i, j]
+            if s2 < MIN_AXIS * MIN_AXIS:
+                continue
+            j1 = (j + 1) % 3
+            j2 = (j + 2) % 3
+            ra = ha[i1] * AbsR[i2, j] + ha[i2] * AbsR[i1, j]
+            rb = hb[j1] * AbsR[i, j2] + hb[j2] * AbsR[i, j1]
+            g = abs(ti2 * R[i1, j] - ti1 * R[i2, j]) - ra - rb
+            if g <= 0.0:
+                continue  # no separation: a bound <= 0 is all it could give
+            if best > 0.0 and g * g <= best * best * s2:
+                continue
+            g /= np.sqrt(s2)
+            if g > best:
+                best = g
+                if best >= enough:
+                    return best
+    return best
+
+
+@njit(cache=True)
+def pair_gaps_kernel(ca, Ra, ha, cb, Rb, hb):
+    """:func:`_gap` (all 15 axes) per box pair ``i`` of flat arrays ``(n, 3)``, ``(n, 3, 3)``, ``(n, 3)``."""
+    out = np.empty(ca.shape[0])
+    R = np.empty((3, 3))
+    AbsR = np.empty((3, 3))
+    for i in range(ca.shape[0]):
+        out[i] = _gap(ca[i], Ra[i], ha[i], cb[i], Rb[i], hb[i], np.inf, R, AbsR)
+    return out
+
+
+@njit(cache=True)
+def _scratch(n_arm, n_tab):
+    """Work buffers of one thread."""
+    n_pairs = n_arm * n_tab
+    return (
+        np.zeros((8, 3, 3)),  # 0 link rotations
+        np.zeros((8, 3)),  # 1 link origins
+        np.empty(6),  # 2 OPW angles
+        np.empty(7),  # 3 configuration
+        np.empty((n_tab, 3)),  # 4 table box centres
+        np.zeros((3, 3)),  # 5 table rotation
+        np.empty((n_arm, 3, 3)),  # 6 arm box rotations (posed when needed)
+        np.empty((n_arm, 3)),  # 7 arm box centres
+        np.empty((3, 3)),  # 8 SAT R
+        np.empty((3, 3)),  # 9 SAT |R|
+        np.empty(n_pairs),  # 10 pair clearances above the margin
+        np.empty(n_pairs),  # 11 pair speeds
+        np.empty(QUEUE),  # 12 queue lo
+        np.empty(QUEUE),  # 13 queue hi
+        np.empty(n_pairs),  # 14 pair squared centre-to-box distances
+        np.empty(n_pairs, dtype=np.int64),  # 15 pairs by that distance
+        np.zeros(n_arm, dtype=np.bool_),  # 16 arm box rotation posed
+        np.empty((n_arm, 3)),  # 17 arm box centres in the base
+        np.empty(n_arm),  # 18 arm box local speeds
+    )
+
+
+@njit(cache=True, inline="always")
+def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
+    """Certify a ball ``|s' - s| <= r`` of the move ``qa -> qb`` (7,) around ``s``.
+
+    ``motion``: the move's bounds of :func:`_motion` and the arm's lever arms (Ba, 7). Returns
+    ``(r, e_min, e_ball)``: the radius (at most ``cap``; -1 if a pair's clearance above its
+    margin is at most ``tol``), and with ``report`` the smallest clearance lower bound above the
+    margin at ``s`` and the smallest over the ball (m; else inf). A pair is first bounded cheaply,
+    by the distance from the arm box's centre to the table-side box (axis-aligned in the table
+    frame) less the arm box's half diagonal; the separating-axis bound only where that does not
+    cover the current radius. A pair may approach within ``r`` by the smaller of ``speed * r``
+    (global levers, world frame) and ``a1 r + a2 r^2 / 2`` (local levers, table frame, see
+    :func:`_pose`).
+    """
+    opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo
+    Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv = work[:12]
+    pd, order, posed, cb, a1 = work[14], work[15], work[16], work[17], work[18]
+    speed, dq, a2, lever = motion
+    for k in range(7):
+        q[k] = qa[k] + s * (qb[k] - qa[k])
+    _link_frames(q, opw, offsets, Rl, pl, t)
+    ct = np.cos(q[0])
+    st = np.sin(q[0])
+    n_tab = tab_c.shape[0]
+    Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
+    for n in range(n_tab):
+        tc[n, 0] = ct * tab_c[n, 0] - st * tab_c[n, 1]
+        tc[n, 1] = st * tab_c[n, 0] + ct * tab_c[n, 1]
+        tc[n, 2] = tab_c[n, 2] + top
+    half_tol = 0.5 * tol
+    n_pairs = link_idx.shape[0] * n_tab
+    # Pass 1: box centres, cheap bounds (squared centre-to-box distances), pairs by that distance.
+    for m in range(link_idx.shape[0]):
+        k = link_idx[m]
+        x, y, z = _matvec(Rl[k], arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])
+        cb[m, 0], cb[m, 1], cb[m, 2] = x + pl[k, 0], y + pl[k, 1], z + pl[k, 2]
+        wx, wy, wz = _matvec(Rwb, cb[m, 0], cb[m, 1], cb[m, 2])
+        ac[m, 0], ac[m, 1], ac[m, 2] = wx + pwb[0], wy + pwb[1], wz + pwb[2]
+        px, py, pz = ct * ac[m, 0] + st * ac[m, 1], -st * ac[m, 0] + ct * ac[m, 1], ac[m, 2] - top
+        posed[m] = False
+        a1[m] = np.inf
+        for n in range(n_tab):
+            p = m * n_tab + n
+            gx = max(abs(px - tab_c[n, 0]) - tab_h[n, 0], 0.0)
+            gy = max(abs(py - tab_c[n, 1]) - tab_h[n, 1], 0.0)
+            gz = max(abs(pz - tab_c[n, 2]) - tab_h[n, 2], 0.0)
+            d2 = gx * gx + gy * gy + gz * gz
+            if d2 == 0.0:  # the arm box's centre is inside the table-side box
+                return -1.0, -margin[m], -margin[m]
+            pd[p] = d2
+            pv[p] = speed[m, n]
+            i = p
+            while i > 0 and pd[order[i - 1]] > d2:
+                order[i] = order[i - 1]
+                i -= 1
+            order[i] = p
+    # Pass 2: nearest pairs first, the separating-axis bound where the cheap one does not cover r.
+    r = cap
+    for i in range(n_pairs):
+        p = order[i]
+        m, n = p // n_tab, p % n_tab
+        v = pv[p]
+        reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
+        if pd[p] < reach * reach and not posed[m]:
+            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1)
+            posed[m] = True
+        dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r)  # how far the pair may approach within r
+        need = max(tol, half_tol + dist / fraction)
+        reach = arm_rho[m] + margin[m] + need
+        if pd[p] >= reach * reach:  # the cheap bound covers the radius
+            if report:
+                pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+            continue
+        e = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+        g = _gap(ac[m], Rw[m], arm_h[m], tc[n], Rt, tab_h[n], need + margin[m], Rsat, AbsR) - margin[m]
+        if g > e:
+            e = g
+        if e <= tol:
+            return -1.0, e, e
+        if e < need:
+            c = fraction * (e - half_tol)
+            r = max(c / v, 2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)))
+        pe[p] = e
+    e_min = np.inf
+    e_ball = np.inf
+    if report:
+        for p in range(n_pairs):
+            m = p // n_tab
+            e_min = min(e_min, pe[p])
+            e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r))
+    return r, e_min, e_ball
+
+
+@njit(cache=True, inline="always")
+def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1):
+    """Rotation ``Rw[m]`` of arm box ``m`` (on link ``k``) in the world, and its local speed ``a1[m]``.
+
+    ``a1[m]`` (m per unit s): ``sum_i |dq_i| L_i`` where ``L_i`` bounds, at this configuration,
+    the distance of the box's points from the axis of joint i (the table axis for i = 0: the
+    motion relative to the table): centre distance plus half diagonal, at most the global lever.
+    Within ``|s' - s| <= r`` the box's points move relative to the table by at most
+    ``a1 r + a2 r^2 / 2`` (``a2``: the growth of those distances, see :func:`_motion`).
+    """
+    Rk = Rl[k]
+    for i in range(3):
+        for j in range(3):
+            Rw[m, i, j] = Rwb[i, 0] * Rk[0, j] + Rwb[i, 1] * Rk[1, j] + Rwb[i, 2] * Rk[2, j]
+    speed = dq[0] * (np.sqrt(ac[m, 0] * ac[m, 0] + ac[m, 1] * ac[m, 1]) + rho)
+    for i in range(1, min(k, 6) + 1):
+        col = 2 if (i == 1 or i == 4 or i == 6) else 1  # joint axes: z, y, y, z, y, z
+        ux, uy, uz = Rl[i, 0, col], Rl[i, 1, col], Rl[i, 2, col]
+        dx, dy, dz = cb[m, 0] - pl[i, 0], cb[m, 1] - pl[i, 1], cb[m, 2] - pl[i, 2]
+        along = dx * ux + dy * uy + dz * uz
+        off = np.sqrt(max(dx * dx + dy * dy + dz * dz - along * along, 0.0))
+        speed += dq[i] * min(off + rho, lever[m, i])
+    a1[m] = speed
+
+
+@njit(cache=True)
+def _motion(qa, qb, arm_lever, tab_lever, speed, dq, a2):
+    """Per-move motion bounds: pair speeds ``speed`` (Ba, Bt), ``|dq|`` (7,), growth ``a2`` (Ba,).
+
+    ``speed[m, n]`` (m per unit s) bounds how fast arm box m and table-side box n approach in the
+    world, at any configuration; ``a2[m] = sum_i |dq_i| W_i`` with ``W_i = sum_(j > i) lever_j
+    |dq_j|`` (joints 1..6 for the table axis i = 0) bounds how fast box m's distances from the
+    axes grow.
+    """
+    n_arm, n_tab = arm_lever.shape[0], tab_lever.shape[0]
+    for i in range(7):
+        dq[i] = abs(qb[i] - qa[i])
+    for m in range(n_arm):
+        arm = 0.0
+        grow = 0.0
+        tail = 0.0  # sum over j > i of lever_j |dq_j|, from the last joint down
+        for i in range(6, -1, -1):
+            grow += dq[i] * tail
+            tail += arm_lever[m, i] * dq[i]
+        arm = tail
+        a2[m] = grow
+        for n in range(n_tab):
+            table = 0.0
+            for i in range(7):
+                table += tab_lever[n, i] * dq[i]
+            # Never zero: a pair that does not move is certified by one evaluation.
+            speed[m, n] = arm + table + 1e-12
+
+
+@njit(cache=True)
+def _certify(qa, qb, geo, motion, tol, fraction, report, work):
+    """Certified verdict of one move: ``(free, e_min, e_cert, evaluations)``.
+
+    ``e_min``: smallest clearance lower bound above the margin at the configurations examined;
+    ``e_cert``: a lower bound on it over the whole segment (free moves: at least ``tol / 2``).
+    """
+    lo_q, hi_q = work[12], work[13]
+    head, size = 0, 1
+    lo_q[0], hi_q[0] = 0.0, 1.0
+    e_min, e_cert = np.inf, np.inf
+    evals = 0
+    while size > 0:
+        if size < QUEUE // 2:  # breadth first: pop the oldest interval
+            slot = head
+            head = (head + 1) % QUEUE
+        else:  # depth first: pop the newest
+            slot = (head + size - 1) % QUEUE
+        size -= 1
+        lo, hi = lo_q[slot], hi_q[slot]
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        r, e, e_ball = _evaluate(mid, qa, qb, geo, motion, tol, fraction, half, report, work)
+        evals += 1
+        e_min = min(e_min, e)
+        if r < 0.0:
+            return False, e_min, min(e_cert, e), evals
+        e_cert = min(e_cert, e_ball)
+        if r < half:
+            if size + 2 > QUEUE:  # cannot happen for sane tolerances; stay conservative
+                return False, e_min, -np.inf, evals
+            tail = (head + size) % QUEUE
+            lo_q[tail], hi_q[tail] = lo, mid - r
+            tail = (tail + 1) % QUEUE
+            lo_q[tail], hi_q[tail] = mid + r, hi
+            size += 2
+    return True, e_min, e_cert, evals
+
+
+def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report):
+    """Certified verdicts of moves ``qa[m] -> qb[m]`` (M, 7).
+
+    ``arm_lever`` (Ba, 7), ``tab_lever`` (Bt, 7): metres per radian of each joint (see
+    :func:`armtable.planners.cell.certified.lever_arms`). Returns ``free`` (M,) bool, ``e_min`` (M,),
+    ``e_cert`` (M,) metres (inf unless ``report``) and ``evaluations`` (M,) int64.
+    """
+    n_moves = qa.shape[0]
+    n_arm, n_tab = arm_lever.shape[0], tab_lever.shape[0]
+    free = np.zeros(n_moves, dtype=np.bool_)
+    e_min = np.empty(n_moves)
+    e_cert = np.empty(n_moves)
+    evals = np.zeros(n_moves, dtype=np.int64)
+    n_chunks = min(64, n_moves)
+    chunk = (n_moves + n_chunks - 1) // max(n_chunks, 1)
+    for c in prange(n_chunks):
+        work = _scratch(n_arm, n_tab)
+        speed = np.empty((n_arm, n_tab))
+        dq = np.empty(7)
+        a2 = np.empty(n_arm)
+        for mv in range(c * chunk, min((c + 1) * chunk, n_moves)):
+            _motion(qa[mv], qb[mv], arm_lever, tab_lever, speed, dq, a2)
+            motion = (speed, dq, a2, arm_lever)
+            free[mv], e_min[mv], e_cert[mv], evals[mv] = _certify(
+                qa[mv], qb[mv], geo, motion, tol, fraction, report, work
+            )
+    return free, e_min, e_cert, evals
+
+
+#: Certified verdicts, threads over chunks of moves (large batches).
+certified_moves_kernel = njit(cache=True, parallel=True)(_certified_moves_py)
+#: The same on the calling thread (small batches do not pay for a thread pool).
+certified_moves_serial = njit(cache=True)(_certified_moves_py)

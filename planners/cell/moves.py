@@ -1,0 +1,41 @@
+"""What "collision-free move" means, by mode: the one place the search graph asks.
+
+- ``"sampled"`` (the paper's assumption 3, the default): every configuration at 1-degree joint
+  steps of the straight move is free (:func:`armtable.planners.cell.collision.moves_collide`);
+- ``"certified"``: every configuration of the move is free, with an optional safety ``margin``
+  (m) for every arm link but the tool (:func:`armtable.planners.cell.certified.certified_moves_collide`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from armtable.planners.cell.certified import certified_moves_collide
+from armtable.planners.cell.collision import CellBoxes, moves_collide
+from armtable.planners.cell.model import Cell
+
+__all__ = ["COLLISION_MODES", "check_collision_mode", "moves_collide_in_mode"]
+
+#: The definitions of a collision-free move, the default first.
+COLLISION_MODES: tuple[str, ...] = ("sampled", "certified")
+
+
+def check_collision_mode(collision: str, margin: float) -> None:
+    """ValueError unless ``collision`` is a mode and ``margin`` (m) is finite, >= 0 and certified-only."""
+    if collision not in COLLISION_MODES:
+        raise ValueError(f"collision must be one of {COLLISION_MODES}, got {collision!r}")
+    if not (np.isfinite(margin) and margin >= 0.0):
+        raise ValueError(f"margin must be a finite distance >= 0 m, got {margin}")
+    if margin > 0.0 and collision != "certified":
+        raise ValueError("a margin needs collision='certified' (the sampled check has no distance)")
+
+
+def moves_collide_in_mode(
+    cell: Cell, q_a: ArrayLike, q_b: ArrayLike, *, collision: str = "sampled", margin: float = 0.0,
+    boxes: CellBoxes | None = None,
+) -> np.ndarray:  # fmt: skip
+    """``(M,)`` bool, True where the move ``q_a[m] -> q_b[m]`` (``(M, 7)``, rad) is not free in ``collision`` mode."""
+    if collision == "certified":
+        return certified_moves_collide(cell, q_a, q_b, margin=margin, boxes=boxes)
+    return moves_collide(cell, q_a, q_b, boxes=boxes)
