@@ -30,6 +30,7 @@ from armtable.envs.oracle import Oracle
 from armtable.envs.reward import failure_penalty
 from armtable.envs.types import EpisodeState, ObservationBounds
 from armtable.envs.viewer import CellViewer
+from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.problem.instance import Instance
 from armtable.planners.solution import Solution
 from armtable.planners.verify import path_working_time
@@ -65,7 +66,11 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         viewer: CellViewer | None = None,
         render_mode: str | None = None,
         oracle_cache: int = 64,
+        collision: str = "certified",
+        margin: float = 0.0,
     ) -> None:
+        check_collision_mode(collision, margin)
+        self.collision, self.margin = collision, float(margin)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         if oracle_cache < 1:
@@ -130,7 +135,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         """The cached oracle of ``instance`` (built on first use)."""
         oracle = self._oracles.get(instance)
         if oracle is None:
-            oracle = self._oracles[instance] = Oracle(instance)
+            oracle = self._oracles[instance] = Oracle(instance, collision=self.collision, margin=self.margin)
             while len(self._oracles) > self.oracle_cache:
                 self._oracles.popitem(last=False)
         self._oracles.move_to_end(instance)
@@ -251,7 +256,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
             path=path,
             working_time=path_working_time(st.instance, path),
             calc_time=time.perf_counter() - st.started,
-            settings={"env": self.env_id, **self._settings()},
+            settings={"env": self.env_id, "collision": self.collision, "margin": self.margin, **self._settings()},
             stats={"steps": len(st.order), "placement_working_time_s": st.elapsed},
         )
         return solution.to_dict()

@@ -93,10 +93,15 @@ class GoalOrderingEnv(ArmTableEnv):
     - ``viewer``: a :class:`armtable.envs.viewer.CellViewer` (default: a new one).
     - ``render_mode``: None, ``"rgb_array"`` or ``"human"``.
     - ``oracle_cache``: how many instances' oracles to keep.
+    - ``collision``: what a collision-free move is, for the mask, the move times and the
+      placement: ``"certified"`` (every configuration of the move; the default) or ``"sampled"``
+      (1-degree samples, the paper's); ``margin`` (m): certified clearance of every link but the
+      tool (:mod:`armtable.planners.cell.moves`).
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version. Since armtable 0.2.0 moves are certified by default
+      (``collision="certified"``); ``collision="sampled"`` gives the 0.1 behaviour.
 
     ## Example
 
@@ -129,6 +134,8 @@ class GoalOrderingEnv(ArmTableEnv):
         viewer: CellViewer | None = None,
         render_mode: str | None = None,
         oracle_cache: int = 64,
+        collision: str = "certified",
+        margin: float = 0.0,
     ) -> None:
         super().__init__(
             generator=generator,
@@ -137,6 +144,8 @@ class GoalOrderingEnv(ArmTableEnv):
             viewer=viewer,
             render_mode=render_mode,
             oracle_cache=oracle_cache,
+            collision=collision,
+            margin=margin,
         )
         self.reward_fn = make_reward(reward)
         m, b = self.max_goals, self.bounds

@@ -59,11 +59,15 @@ class Oracle:
             the cores shared, its fork-join costs more than the work (measured on 2 busy
             cores: 1 thread 1.5-8x faster per step, 2x for DM). Parallelism belongs across
             envs (vector envs). None keeps numba's setting.
+        collision, margin: what a collision-free move is (:func:`armtable.planners.search.build_graph`).
     """
 
-    def __init__(self, instance: Instance, *, batch: int = 8, threads: int | None = 1) -> None:
+    def __init__(
+        self, instance: Instance, *, batch: int = 8, threads: int | None = 1, collision: str = "certified",
+        margin: float = 0.0,
+    ) -> None:
         self.instance = instance
-        self.graph = build_graph(instance)
+        self.graph = build_graph(instance, collision=collision, margin=margin)
         self.angles = self.graph.candidates.angles
         self.batch = batch
         self.threads = threads

@@ -84,12 +84,13 @@ class TableAngleEnv(ArmTableEnv):
     - ``order_fn``: an :class:`armtable.envs.generator.OrderFn` (default ``ClusteredOrder()``).
     - ``max_branches``: K, the IK branches offered per table angle (default 8; the paper's
       cell has at most 12 to 18 at an angle, 95 % of them ranked below 8).
-    - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``: as
-      GoalOrdering-v0.
+    - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``, ``collision``,
+      ``margin``: as GoalOrdering-v0.
 
     ## Version History
 
-    - v0: initial version.
+    - v0: initial version. Since armtable 0.2.0 moves are certified by default
+      (``collision="certified"``); ``collision="sampled"`` gives the 0.1 behaviour.
 
     ## Example
 
@@ -122,6 +123,8 @@ class TableAngleEnv(ArmTableEnv):
         viewer: CellViewer | None = None,
         render_mode: str | None = None,
         oracle_cache: int = 64,
+        collision: str = "certified",
+        margin: float = 0.0,
     ) -> None:
         super().__init__(
             generator=generator,
@@ -130,6 +133,8 @@ class TableAngleEnv(ArmTableEnv):
             viewer=viewer,
             render_mode=render_mode,
             oracle_cache=oracle_cache,
+            collision=collision,
+            margin=margin,
         )
         if max_branches < 1:
             raise ValueError(f"max_branches must be >= 1, got {max_branches}")

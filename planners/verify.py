@@ -9,7 +9,10 @@ form, format ``armtable-solution/1``) is valid for an instance when:
   goal's pose: within 1 mm and 0.5 degree, FK of the arm against the goal carried by the table
   (for a ``free_spin`` goal, the approach axis within 0.5 degree, any spin about it);
 - every move between consecutive rows is collision-free by python-fcl (not the planner's own
-  SAT), sampled at 1 degree as :mod:`armtable.planners.cell.collision` defines;
+  kernels): ``collision="certified"`` (the default) proves every configuration of the move free
+  with python-fcl distances and the motion bound (:mod:`armtable.planners.verify_moves`), with
+  ``margin`` (m) for every arm link but the tool, and reports each move's smallest clearance;
+  ``collision="sampled"`` checks python-fcl samples at 1 degree, the paper's definition;
 - ``working_time_s`` equals T recomputed from the path (eq. 1 with eq. 3).
 """
 
@@ -22,9 +25,11 @@ import numpy as np
 
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
+from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import move_cost
 from armtable.planners.solution import SOLUTION_FORMAT
+from armtable.planners.verify_moves import verify_move
 
 __all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "verify_solution"]
 
@@ -36,11 +41,16 @@ ROTATION_TOLERANCE = float(np.deg2rad(0.5))
 
 @dataclass
 class Verdict:
-    """Result of :func:`verify_solution`: valid or not, every reason, and T recomputed (s)."""
+    """Result of :func:`verify_solution`: valid or not, every reason, and T recomputed (s).
+
+    ``clearances`` (m): per move, the smallest arm-to-table distance the certified check found
+    (empty when collisions were not checked the certified way).
+    """
 
     valid: bool
     errors: list[str] = field(default_factory=list)
     working_time: float = float("nan")
+    clearances: list[float] = field(default_factory=list)
 
 
 def path_working_time(instance: Instance, path: np.ndarray) -> float:
@@ -50,9 +60,20 @@ def path_working_time(instance: Instance, path: np.ndarray) -> float:
 
 
 def verify_solution(
-    instance: Instance, solution: dict[str, Any], *, check_collisions: bool = True, step: float = MOVE_STEP
+    instance: Instance,
+    solution: dict[str, Any],
+    *,
+    check_collisions: bool = True,
+    collision: str = "certified",
+    margin: float = 0.0,
+    step: float = MOVE_STEP,
 ) -> Verdict:
-    """Check ``solution`` (JSON form) against ``instance``; see the module docstring."""
+    """Check ``solution`` (JSON form) against ``instance``; see the module docstring.
+
+    ``collision``: ``"certified"`` or ``"sampled"`` (``step``: its sampling step, rad);
+    ``margin`` (m): the clearance the certified check asks of every arm link but the tool.
+    """
+    check_collision_mode(collision, margin)
     errors: list[str] = []
     if not isinstance(solution, dict):
         return Verdict(False, ["solution: expected a JSON object"])
@@ -111,13 +132,23 @@ def verify_solution(
             f" {np.rad2deg(ang_err[k]):.3f} deg"
         )
 
+    clearances: list[float] = []
     if check_collisions:
         checker = FCLChecker(cell)
         for r in range(len(path) - 1):
-            if checker.move_collides(path[r], path[r + 1], step):
-                errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, 1 degree sampling)")
+            if collision == "sampled":
+                if checker.move_collides(path[r], path[r + 1], step):
+                    errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, 1 degree sampling)")
+                continue
+            check = verify_move(checker, path[r], path[r + 1], margin=margin)
+            clearances.append(check.clearance)
+            if not check.free:
+                why = (f"not verified in {check.evaluations} configurations" if check.gave_up
+                       else f"comes within {check.clearance * 1e3:.3f} mm")  # fmt: skip
+                errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, certified"
+                              f"{f', margin {margin:g} m' if margin else ''}): {why}")  # fmt: skip
 
     T = path_working_time(instance, path)
     if not np.isclose(claimed, T, rtol=1e-9, atol=1e-9):
         errors.append(f"working_time_s: claims {claimed:.9f} s, the path takes {T:.9f} s")
-    return Verdict(not errors, errors, T)
+    return Verdict(not errors, errors, T, clearances)

@@ -191,7 +191,19 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from armtable.planners.verify import verify_solution
 
     instance = resolve_instance(args.instance)
-    verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision)
+    margin = 0.0 if args.margin is None else args.margin
+    try:
+        verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision,
+                                  collision=args.collision, margin=margin)  # fmt: skip
+    except ValueError as exc:  # a bad mode or margin
+        raise InputError("<command line>", "--margin", str(exc)) from None
+    if args.json:
+        import json
+
+        print(json.dumps({"valid": verdict.valid, "instance": instance.name, "working_time_s": verdict.working_time,
+                          "collision": None if args.no_collision else args.collision, "margin_m": margin,
+                          "clearance_m": verdict.clearances, "errors": verdict.errors}))  # fmt: skip
+        return 0 if verdict.valid else 1
     if verdict.valid:
         print(f"valid: {instance.name}, T = {verdict.working_time:.4f} s")
         return 0
@@ -264,9 +276,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
     )
-    so.add_argument("--collision", choices=["sampled", "certified"],
-                    help="what a collision-free move is: sampled (every 1 degree, the paper's; the default) or"
-                    " certified (every configuration of the move; Table II methods and joint)")  # fmt: skip
+    so.add_argument("--collision", choices=["certified", "sampled"],
+                    help="what a collision-free move is: certified (every configuration of the move; the default)"
+                    " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip
     so.add_argument("--margin", type=float, help="certified: clearance (m) every arm link but the tool keeps")
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
@@ -282,6 +294,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
     v.add_argument("solution", help="solution JSON file")
     v.add_argument("--no-collision", action="store_true", help="skip the collision check (fast)")
+    v.add_argument("--collision", choices=["certified", "sampled"], default="certified",
+                   help="certified (every configuration of each move, python-fcl distances; the default) or"
+                   " sampled (python-fcl at 1-degree samples, the paper's definition)")  # fmt: skip
+    v.add_argument("--margin", type=float, help="certified: clearance (m) every arm link but the tool must keep")
+    v.add_argument("--json", action="store_true", help="print the verdict as JSON, with every move's clearance (m)")
     v.set_defaults(func=_cmd_verify)
 
     a = sub.add_parser("animate", help="draw the whole cycle of a solution as a GIF (arm and table moving)")

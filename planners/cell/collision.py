@@ -327,6 +327,24 @@ class FCLChecker:
                     return True
         return False
 
+    def distances(self, q: ArrayLike) -> np.ndarray:
+        """``(Ba, Bt)`` exact distances (m) between every arm box and every table-side box at ``q`` ``(7,)``.
+
+        fcl's GJK distance; 0 where a pair overlaps or touches.
+        """
+        q = np.asarray(q, dtype=float)
+        self._place(self._arm, self.boxes.arm_world(self.cell, q[1:]))
+        self._place(self._table, self.boxes.table_world(q[0]))
+        fcl = self._fcl
+        out = np.empty((len(self._arm), len(self._table)))
+        for i, a in enumerate(self._arm):
+            for j, b in enumerate(self._table):
+                if fcl.collide(a, b, self._request, fcl.CollisionResult()) > 0:
+                    out[i, j] = 0.0
+                else:
+                    out[i, j] = max(fcl.distance(a, b, fcl.DistanceRequest(), fcl.DistanceResult()), 0.0)
+        return out
+
     def move_collides(self, q_a: ArrayLike, q_b: ArrayLike, step: float = MOVE_STEP) -> bool:
         """True if any 1-degree sample of the move ``q_a -> q_b`` collides (see module docstring)."""
         samples, _ = sample_moves(np.atleast_2d(q_a), np.atleast_2d(q_b), step)

@@ -1,9 +1,12 @@
 """What "collision-free move" means, by mode: the one place the search graph asks.
 
-- ``"sampled"`` (the paper's assumption 3, the default): every configuration at 1-degree joint
-  steps of the straight move is free (:func:`armtable.planners.cell.collision.moves_collide`);
-- ``"certified"``: every configuration of the move is free, with an optional safety ``margin``
-  (m) for every arm link but the tool (:func:`armtable.planners.cell.certified.certified_moves_collide`).
+- ``"certified"`` (the default): every configuration of the move is free, with an optional
+  safety ``margin`` (m) for every arm link but the tool
+  (:func:`armtable.planners.cell.certified.certified_moves_collide`);
+- ``"sampled"`` (the paper's assumption 3, its setting): every configuration at 1-degree joint
+  steps of the straight move is free (:func:`armtable.planners.cell.collision.moves_collide`).
+  Sampling misses grazes between samples: the paper pipeline's DM plan of obj5 has two moves
+  that collide at 0.1-degree python-fcl samples.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from armtable.planners.cell.model import Cell
 __all__ = ["COLLISION_MODES", "check_collision_mode", "moves_collide_in_mode"]
 
 #: The definitions of a collision-free move, the default first.
-COLLISION_MODES: tuple[str, ...] = ("sampled", "certified")
+COLLISION_MODES: tuple[str, ...] = ("certified", "sampled")
 
 
 def check_collision_mode(collision: str, margin: float) -> None:
@@ -32,7 +35,7 @@ def check_collision_mode(collision: str, margin: float) -> None:
 
 
 def moves_collide_in_mode(
-    cell: Cell, q_a: ArrayLike, q_b: ArrayLike, *, collision: str = "sampled", margin: float = 0.0,
+    cell: Cell, q_a: ArrayLike, q_b: ArrayLike, *, collision: str = "certified", margin: float = 0.0,
     boxes: CellBoxes | None = None,
 ) -> np.ndarray:  # fmt: skip
     """``(M,)`` bool, True where the move ``q_a[m] -> q_b[m]`` (``(M, 7)``, rad) is not free in ``collision`` mode."""

@@ -84,7 +84,7 @@ class JointOptions:
     segment_evaluations: int = 0
     window: int = 12
     max_kicks: int | None = None
-    collision: str = "sampled"
+    collision: str = "certified"
     margin: float = 0.0
 
     def __post_init__(self) -> None:

@@ -88,8 +88,8 @@ class SolverOptions:
     via_points : when a move has no collision-free straight line at all, route it through a
         via point (the arm's home pose above the workpiece, at any table angle) instead of
         giving up on the order.
-    collision : ``"sampled"`` (the paper's 1-degree samples) or ``"certified"`` (every
-        configuration of a move): what a collision-free move is (:mod:`armtable.planners.cell.moves`).
+    collision : ``"certified"`` (every configuration of a move; the default) or ``"sampled"``
+        (the paper's 1-degree samples): what a collision-free move is (:mod:`armtable.planners.cell.moves`).
     margin : clearance (m) every arm link but the tool keeps from the table side (certified only).
     """
 
@@ -100,7 +100,7 @@ class SolverOptions:
     max_orders: int | None = None
     spin_step: float = SPIN_STEP
     via_points: bool = True
-    collision: str = "sampled"
+    collision: str = "certified"
     margin: float = 0.0
 
     def __post_init__(self) -> None:

@@ -124,7 +124,7 @@ def make_options(method: str, *, from_cli: bool = False, **fields: Any) -> Any:
 
 def graph_for(instance: Instance, options: Any) -> SearchGraph:
     """The search graph that ``options`` (any method's) searches: the fine grid, its collision mode."""
-    return build_graph(instance, collision=getattr(options, "collision", "sampled"),
+    return build_graph(instance, collision=getattr(options, "collision", "certified"),
                        margin=getattr(options, "margin", 0.0))  # fmt: skip
 
 

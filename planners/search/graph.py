@@ -92,7 +92,7 @@ class SearchGraph:
     candidates: CandidateSet
     free_spin: np.ndarray | None = None
     spin_step: float = SPIN_STEP
-    collision: str = "sampled"
+    collision: str = "certified"
     margin: float = 0.0
     q: list[np.ndarray] = field(init=False)
     via_q: np.ndarray = field(init=False)
@@ -275,7 +275,7 @@ def finish_path(graph: SearchGraph, goals: list[int], chosen: list[int], rounds:
 
 
 def build_graph(
-    instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP, *, collision: str = "sampled",
+    instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP, *, collision: str = "certified",
     margin: float = 0.0,
 ) -> SearchGraph:
     """The search graph of ``instance``: every candidate on the table grid ``step`` (rad).

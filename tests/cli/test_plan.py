@@ -31,6 +31,7 @@ def test_cli_solve_verify_and_exit_codes(inst, tmp_path, monkeypatch, capsys):
     # With every move colliding there is no path: exit 3, naming the moves, nothing written.
     always = lambda cell, qa, qb, **kw: np.ones(len(qa), bool)  # noqa: E731
     monkeypatch.setattr("armtable.planners.cell.moves.moves_collide", always)
+    monkeypatch.setattr("armtable.planners.cell.moves.certified_moves_collide", always)
     none = tmp_path / "none.json"
     capsys.readouterr()
     assert main(["solve", str(path), "--method", "dm", "--max-orders", "2", "--quiet", "--out", str(none)]) == 3

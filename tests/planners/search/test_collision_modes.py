@@ -23,7 +23,7 @@ def inst():
 
 def test_certified_dm_is_never_below_sampled_dm_on_the_same_order(inst):
     """Certified free moves are a subset of the sampled free ones, so DM's optimum can only rise."""
-    sampled = Solver(inst, SolverOptions(method="dm"))
+    sampled = Solver(inst, SolverOptions(method="dm", collision="sampled"))
     certified = Solver(inst, SolverOptions(method="dm", collision="certified"))
     margin = Solver(inst, SolverOptions(method="dm", collision="certified", margin=0.01))
     order = [int(g) for g in sampled.order_for(sampled.reference_cluster_order())]
@@ -47,7 +47,7 @@ def test_joint_takes_the_mode_to_its_start_and_search(inst):
 
 
 BAD_FLAGS = [
-    (["--margin", "0.01"], "margin needs collision='certified'"),
+    (["--collision", "sampled", "--margin", "0.01"], "margin needs collision='certified'"),
     (["--collision", "certified", "--margin", "-0.1"], "--margin"),
     (["--collision", "certified", "--margin", "nan"], "margin"),
 ]
