@@ -30,7 +30,7 @@ from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
 from armtable.planners.ordering import two_opt_matrix
 from armtable.planners.problem.instance import Instance
 from armtable.planners.solution import Solution
-from armtable.planners.verify import verify_solution
+from armtable.planners.verify import planned_collision, verify_solution
 
 __all__ = [
     "AGENT_PLACEMENT",
@@ -238,7 +238,8 @@ def evaluate(
                             row.lower_bound_s = lower.value
                             row.gap_to_lower_bound = solution.stats["gap_to_lower_bound"]
                         data = solution.to_dict()
-                        verdict = verify_solution(instance, data, check_collisions=check_collisions)
+                        mode = planned_collision(data)
+                        verdict = verify_solution(instance, data, check_collisions=check_collisions, **mode)
                         what = f"{decode}_{better}" if better else decode
                         name = f"{_safe(instance.name)}__{_safe(planner.name)}_{what}_{placement}.json"
                         write_json(folder / name, data)

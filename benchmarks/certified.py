@@ -28,9 +28,9 @@ from armtable.planners.problem.generator import paper_instance
 Batches = list[tuple[np.ndarray, np.ndarray]]
 
 
-def record_moves(object_name: str, method: str) -> tuple[Solver, Batches]:
+def record_moves(object_name: str, method: str, collision: str = "sampled") -> tuple[Solver, Batches]:
     """The solver and every batch ``(q_a, q_b)`` ``(M, 7)`` its search of the reference order checked."""
-    solver = Solver(paper_instance(object_name), SolverOptions(method=method))
+    solver = Solver(paper_instance(object_name), SolverOptions(method=method, collision=collision))
     batches: Batches = []
     graph = solver.graph
     original = graph._collide

@@ -13,7 +13,11 @@ ratios, not seconds):
 - ``search``: DM against GM on obj1..obj6, the same (reference) order, cold caches.
 - ``scaling``: DM calc time for N = 25, 50, 75, 150, 300 goals (random objects), fitted exponent.
 - ``pipelines``: the whole ``dm`` and ``rs_dm1`` pipelines (outer loop to convergence) on obj1..obj6.
-- ``armtable.envs``: steps per second of the Gymnasium environments (when :mod:`armtable.envs` provides them).
+- ``envs``: steps per second of the Gymnasium environments.
+- ``moves``: the certified move check against the 1-degree sampler on the moves DM (obj3) and GM
+  (obj5) checked, moves per second (``benchmarks/certified.py``).
+- ``modes``: certified against sampled moves, the same run: T and calc time of every Table II
+  pipeline and ``joint`` (20 kicks) on obj1..obj6, and both envs' steps per second.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
@@ -22,6 +26,7 @@ one.
 from __future__ import annotations
 
 import argparse
+import functools
 import platform
 import statistics
 import sys
@@ -40,7 +45,7 @@ from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
 from armtable.planners.search import dijkstra_search, greedy_search
 
-SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs")
+SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs", "moves", "modes")
 
 
 def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
@@ -201,14 +206,14 @@ def bench_pipelines(args: argparse.Namespace, report: Callable[..., None]) -> di
     return {"rows": rows}
 
 
-def bench_envs(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+def bench_envs(args: argparse.Namespace, report: Callable[..., None], **env_kwargs: Any) -> dict[str, Any]:
     import gymnasium as gym
 
     import armtable.envs  # noqa: F401  (registers the ids)
 
     out = {}
     for env_id in ("armtable/GoalOrdering-v0", "armtable/TableAngle-v0"):
-        env = gym.make(env_id)
+        env = gym.make(env_id, **env_kwargs)
         rng = np.random.default_rng(0)
         _, info = env.reset(seed=0)
         steps, start = 0, time.perf_counter()
@@ -220,8 +225,60 @@ def bench_envs(args: argparse.Namespace, report: Callable[..., None]) -> dict[st
                 _, info = env.reset()
         rate = steps / (time.perf_counter() - start)
         out[env_id] = rate
-        print(f"  envs {env_id}: {rate:.1f} steps/s (random masked actions, resets included)")
+        print(f"  envs {env_id} {env_kwargs}: {rate:.1f} steps/s (random masked actions, resets included)")
     return out
+
+
+def bench_moves(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    from certified import best_time, limit, record_moves  # benchmarks/certified.py
+
+    from armtable.planners.cell.certified import certified_moves_collide
+    from armtable.planners.cell.collision import CellBoxes, moves_collide
+
+    out = {}
+    for name, method in (("obj3", "dm"), ("obj5", "gm")):
+        solver, batches = record_moves(name, method, collision="sampled")
+        batches = limit(batches, 5_000 if args.quick else 100_000)
+        cell = solver.instance.cell
+        boxes = CellBoxes.of(cell)
+        n = sum(len(a) for a, _ in batches)
+        sampled = functools.partial(moves_collide, cell, boxes=boxes)
+        certified = functools.partial(certified_moves_collide, cell, boxes=boxes)
+        for check in (sampled, certified):
+            check(*batches[0])
+        t_s, t_c = best_time(sampled, batches, args.repeats), best_time(certified, batches, args.repeats)
+        report(f"moves {name} {method} ({n})", n / t_c, n / t_s, "1-degree sampler, moves/s")
+        out[f"{name}_{method}"] = {"moves": n, "sampled_moves_per_s": n / t_s, "certified_moves_per_s": n / t_c}
+    return out
+
+
+def bench_modes(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    from armtable.planners.methods import make_options, solve
+    from armtable.planners.methods.paper import METHODS
+
+    names = ["obj1", "obj3"] if args.quick else list(PAPER_OBJECTS)
+    rows = []
+    for name in names:
+        inst = paper_instance(name)
+        for method in [*METHODS, "joint"]:
+            row = {"instance": name, "method": method}
+            for mode in ("sampled", "certified"):
+                opts = (make_options("joint", collision=mode, max_kicks=20, time_limit=600) if method == "joint"
+                        else make_options(method, collision=mode, time_limit=args.time_limit))  # fmt: skip
+                sol = solve(inst, method, opts)
+                row[f"{mode}_T_s"], row[f"{mode}_calc_s"] = sol.working_time, sol.calc_time
+            rows.append(row)
+            rise = row["certified_T_s"] / row["sampled_T_s"] - 1
+            print(f"  {name} {method}: T sampled {row['sampled_T_s']:.4f} s, certified {row['certified_T_s']:.4f} s "
+                  f"({100 * rise:+.2f} %); calc {row['sampled_calc_s']:.1f} s vs {row['certified_calc_s']:.1f} s",
+                  flush=True)  # fmt: skip
+            if method == "dm":
+                report(f"dm pipeline {name} calc", row["certified_calc_s"], row["sampled_calc_s"], "sampled, s",
+                       lower_is_better=True)  # fmt: skip
+    envs = {mode: bench_envs(args, report, collision=mode) for mode in ("sampled", "certified")}
+    for env_id in envs["sampled"]:
+        report(f"{env_id} steps/s", envs["certified"][env_id], envs["sampled"][env_id], "sampled, steps/s")
+    return {"rows": rows, "envs": envs}
 
 
 def main() -> int:

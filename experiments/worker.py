@@ -91,7 +91,7 @@ def record_solution(
 
     ``times`` has ``setup_time_s`` and ``search_time_s``; ``verify_time_s`` is added here.
     """
-    from armtable.planners.verify import verify_solution
+    from armtable.planners.verify import planned_collision, verify_solution
 
     common = {
         "calc_time_s": times["setup_time_s"] + times["search_time_s"],
@@ -105,7 +105,7 @@ def record_solution(
         reason = f"no collision-free path in {stats.get('orders_tried')} goal orders"
         return RunResult(RunRecord(*head, "infeasible", False, error=reason, extra=extra, **common))
     start = time.perf_counter()
-    verdict = verify_solution(instance, solution)
+    verdict = verify_solution(instance, solution, **planned_collision(solution))
     extra["verify_time_s"] = time.perf_counter() - start
     status, error = "ok", ""
     if not verdict.valid:

@@ -25,13 +25,14 @@ import numpy as np
 
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
-from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.moves import COLLISION_MODES, check_collision_mode
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import move_cost
 from armtable.planners.solution import SOLUTION_FORMAT
 from armtable.planners.verify_moves import verify_move
 
-__all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "verify_solution"]
+__all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "planned_collision",
+           "verify_solution"]  # fmt: skip
 
 #: TCP position tolerance at a goal (m).
 POSITION_TOLERANCE = 1e-3
@@ -57,6 +58,23 @@ def path_working_time(instance: Instance, path: np.ndarray) -> float:
     """T of a path ``(R, 7)``: the sum of eq. (3) over consecutive rows (s)."""
     path = np.asarray(path, dtype=float)
     return float(np.sum(move_cost(path[:-1], path[1:], instance.cell.max_speed)))
+
+
+def planned_collision(solution: dict[str, Any]) -> dict[str, Any]:
+    """``{"collision": ..., "margin": ...}`` the solution was planned with (its settings; a placement's).
+
+    For checking a plan by its own definition of a free move: a ``collision: sampled`` run of a
+    suite is verified the sampled way. Missing or malformed settings give the default (certified, 0 m).
+    """
+    settings = solution.get("settings") if isinstance(solution, dict) else None
+    settings = settings if isinstance(settings, dict) else {}
+    placed = settings.get("placement_settings")
+    source = placed if isinstance(placed, dict) and "collision" in placed else settings
+    collision = source.get("collision", "certified")
+    margin = source.get("margin", 0.0)
+    if collision not in COLLISION_MODES or not isinstance(margin, int | float) or isinstance(margin, bool):
+        return {"collision": "certified", "margin": 0.0}
+    return {"collision": collision, "margin": float(margin)}
 
 
 def verify_solution(

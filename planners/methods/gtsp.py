@@ -301,6 +301,8 @@ def solve_gtsp(
         "seed": seed,
         "solution_limit": solution_limit,
         "collisions": collisions,
+        "collision": graph.collision,
+        "margin": graph.margin,
     }
     stats: dict[str, Any] = {"gtsp_nodes": int(sum(len(s) for s in selections)), "gtsp_goals_widened": len(widened)}
     time_up = False

@@ -38,7 +38,8 @@ def solve_robotsp(instance: Instance, *, seed: int = 0, graph: SearchGraph | Non
     feasible = result.path is not None
     stats = SolveStats(orders_tried=1, orders_infeasible=0 if feasible else 1, collision_checks=solver.graph.checks,
                        candidates_time_s=solver.graph.build_time)  # fmt: skip
-    settings = {"name": "robotsp", "search": "dm", "step": FINE_STEP, "seed": seed}
+    settings = {"name": "robotsp", "search": "dm", "step": FINE_STEP, "seed": seed,
+                "collision": solver.graph.collision, "margin": solver.graph.margin}  # fmt: skip
     return Solution(instance=instance, method="robotsp", order=order if feasible else None, path=result.path,
                     working_time=result.working_time, calc_time=time.perf_counter() - clock,
                     settings=settings, stats=stats.to_dict())  # fmt: skip

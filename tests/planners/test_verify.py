@@ -68,3 +68,39 @@ def test_verify_rejects_a_colliding_move(inst, solved):
     assert not verdict.valid
     assert any(f"path[{k - 1}] -> path[{k}] collides" in e for e in verdict.errors)
     assert not any("TCP off" in e for e in verdict.errors), "the tampered row still reaches its goal"
+
+
+def test_the_verifiers_certified_check_has_no_false_frees_and_passes_what_the_planner_certified():
+    """verify_move (python-fcl distances) against the planner's kernel and dense samples, near contact."""
+    from near_contact import DENSE, near_contact_moves
+
+    from armtable.planners.cell.certified import certified_moves_collide
+    from armtable.planners.cell.collision import FCLChecker
+    from armtable.planners.problem.generator import paper_instance
+    from armtable.planners.verify_moves import verify_move
+
+    instance = paper_instance("obj1")
+    cell = instance.cell
+    q_a, q_b = near_contact_moves(instance, 300, np.random.default_rng(7))
+    planner_free = ~certified_moves_collide(cell, q_a, q_b)
+    dense_hit = moves_collide(cell, q_a, q_b, step=DENSE)
+    fcl = FCLChecker(cell)
+    verified = np.array([verify_move(fcl, a, b).free for a, b in zip(q_a, q_b, strict=True)])
+    assert not (verified & dense_hit).any(), "the verifier passed a move that collides at 0.05-degree samples"
+    assert not (planner_free & ~verified).any(), "the verifier rejected a move the planner certified"
+    assert planner_free.sum() >= 30 and dense_hit.sum() >= 30  # both kinds are well represented
+
+
+def test_plans_are_verified_by_their_own_definition(inst, solved):
+    from armtable.planners.verify import planned_collision
+
+    sampled = Solver(inst, SolverOptions(method="dm", collision="sampled", max_orders=2)).solve().to_dict()
+    assert planned_collision(sampled) == {"collision": "sampled", "margin": 0.0}
+    assert planned_collision(solved["dm"].to_dict()) == {"collision": "certified", "margin": 0.0}
+    assert planned_collision({"settings": {"placement_settings": {"collision": "sampled", "margin": 0}}}) == {
+        "collision": "sampled", "margin": 0.0}  # fmt: skip
+    for broken in ({}, {"settings": 3}, {"settings": {"collision": "nope"}}, {"settings": {"margin": "x"}}):
+        assert planned_collision(broken) == {"collision": "certified", "margin": 0.0}
+    verdict = verify_solution(inst, solved["dm"].to_dict())
+    assert verdict.valid and len(verdict.clearances) == len(solved["dm"].path) - 1
+    assert min(verdict.clearances) > 0.0

@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 import pytest
+from near_contact import DENSE, NEAR, candidate_configurations, near_contact_moves
 
 from armtable.planners.cell.certified import (
     CERTIFIED_TOL,
@@ -26,12 +27,8 @@ from armtable.planners.cell.certified import (
 from armtable.planners.cell.collision import Boxes, CellBoxes, moves_collide, sample_moves
 from armtable.planners.cell.model import ARM_LINKS, Cell
 from armtable.planners.cell.transforms import random_rotations
-from armtable.planners.problem.candidates import goal_candidates, table_angles
 from armtable.planners.problem.generator import paper_instance
 from armtable.planners.problem.instance import Instance
-
-DENSE = float(np.deg2rad(0.05))
-NEAR = 0.005  # "passes within 5 mm of contact"
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -40,68 +37,6 @@ def grown(boxes: CellBoxes, delta: float, *, tool: bool = True) -> CellBoxes:
     is_tool = np.array([ARM_LINKS[k] in TOOL_LINKS for k in boxes.arm_link_index])
     add = np.where(is_tool & (not tool), 0.0, delta)[:, None]
     return dataclasses.replace(boxes, arm_half=boxes.arm_half + add, _kernel_args=None)
-
-
-def candidate_configurations(instance: Instance) -> tuple[np.ndarray, np.ndarray]:
-    """All valid candidates ``(K, 7)`` of the instance on a 5-degree table grid, and their goal ``(K,)``."""
-    cell = instance.cell
-    cand = goal_candidates(cell, instance.goal_poses(), table_angles(cell.table.lower, cell.table.upper, np.deg2rad(5)))
-    goal, _, _ = np.nonzero(cand.valid)
-    return cand.q[cand.valid], goal
-
-
-def near_contact_moves(
-    instance: Instance, n: int, rng: np.random.Generator, graze: float = 0.5
-) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` moves ``(n, 7)`` x 2 around the instance's candidates, many near contact.
-
-    Four kinds, a quarter each: perturbations of a candidate (1-4 degrees per joint, the tool
-    sweeps near the face), two candidates of one goal, candidates of neighbouring goals, and a
-    candidate moved 2-30 % of the way to a random candidate. Then a fraction ``graze`` of them is
-    moved along a one-parameter family to just before or after first contact (bisection on the
-    parameter ``lam`` at 0.05-degree samples, then a relative change of +-1e-5 .. 3e-2): those
-    pass within a hair of the workpiece.
-    """
-    cell = instance.cell
-    q, goal = candidate_configurations(instance)
-    n_goals = goal.max() + 1
-    by_goal = [np.flatnonzero(goal == g) for g in range(n_goals)]
-    kind = rng.integers(0, 4, size=n)
-    anchor, qa, qb = np.empty((n, 7)), np.empty((n, 7)), np.empty((n, 7))
-    for m in range(n):
-        g = int(rng.integers(n_goals))
-        a = anchor[m] = qa[m] = q[rng.choice(by_goal[g])]
-        if kind[m] == 0:
-            scale = np.deg2rad(rng.uniform(1.0, 4.0))
-            qa[m], qb[m] = a + rng.normal(0, 0.2 * scale, 7), a + rng.normal(0, scale, 7)
-        elif kind[m] == 1:
-            qb[m] = q[rng.choice(by_goal[g])]
-        elif kind[m] == 2:
-            qb[m] = q[rng.choice(by_goal[(g + int(rng.choice([-1, 1]))) % n_goals])]
-        else:
-            qb[m] = a + rng.uniform(0.02, 0.3) * (q[rng.integers(len(q))] - a)
-    # Colliding moves: scale towards the anchor candidate (contact near the end). Free moves: shift
-    # both ends by lam * w, a random 2-8 degree joint offset (contact anywhere along the move).
-    hit = moves_collide(cell, qa, qb)
-    shift = rng.normal(0.0, 1.0, (n, 7)) * np.deg2rad(rng.uniform(2.0, 8.0, (n, 1)))
-    pick = rng.random(n) < graze
-    scaled, shifted = np.flatnonzero(hit & pick), np.flatnonzero(~hit & pick)
-    fam_a = np.r_[anchor[scaled], qa[shifted]]
-    fam_b = np.r_[anchor[scaled], qb[shifted]]
-    dir_a = np.r_[qa[scaled] - anchor[scaled], shift[shifted]]
-    dir_b = np.r_[qb[scaled] - anchor[scaled], shift[shifted]]
-    todo = np.r_[scaled, shifted]
-    reach = moves_collide(cell, fam_a + dir_a, fam_b + dir_b)  # lam = 1 must collide
-    todo, fam_a, fam_b, dir_a, dir_b = todo[reach], fam_a[reach], fam_b[reach], dir_a[reach], dir_b[reach]
-    lo, hi = np.zeros(len(todo)), np.ones(len(todo))
-    for _ in range(12):
-        lam = 0.5 * (lo + hi)[:, None]
-        mid_hit = moves_collide(cell, fam_a + lam * dir_a, fam_b + lam * dir_b, step=DENSE)
-        hi, lo = np.where(mid_hit, lam[:, 0], hi), np.where(mid_hit, lo, lam[:, 0])
-    change = rng.choice([-1.0, 1.0], len(todo)) * 10 ** rng.uniform(-5, -1.5, len(todo))
-    lam = (lo * (1.0 + change))[:, None]
-    qa[todo], qb[todo] = fam_a + lam * dir_a, fam_b + lam * dir_b
-    return qa, qb
 
 
 def fcl_moves_collide(cell: Cell, boxes: CellBoxes, q_a: np.ndarray, q_b: np.ndarray, step: float) -> np.ndarray:
