@@ -168,3 +168,17 @@ def test_instance_from_options_as_object_or_dict(pool):
     assert small.max_goals == 2 < n
     with pytest.raises(ValueError, match="max_goals"):
         small.reset(options={"instance": inst})
+
+
+@pytest.mark.parametrize("collision", ["certified", "sampled"])
+def test_the_env_follows_its_collision_mode(dm_case, collision):
+    """Masks, move times and the placement are GM's under the env's own definition of a free move."""
+    inst, order = dm_case.instance, dm_case.order
+    env = GoalOrderingEnv(generator=FixedInstanceGenerator([inst]), reward="greedy", collision=collision)
+    _rewards, info = replay(env, inst, order)
+    solver = Solver(inst, SolverOptions(method="gm", collision=collision))
+    gm = greedy_search(solver.graph, order, [solver.graph.select(g) for g in order], max_backtracks=0)
+    np.testing.assert_allclose(np.array(info["solution"]["path"]), gm.path, atol=1e-12)
+    assert info["solution"]["settings"]["collision"] == collision
+    with pytest.raises(ValueError, match="margin needs collision='certified'"):
+        GoalOrderingEnv(generator=FixedInstanceGenerator([inst]), collision="sampled", margin=0.01)
