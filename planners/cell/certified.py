@@ -201,6 +201,16 @@ def _geometry(cell: Cell, boxes: CellBoxes, margin: float) -> tuple:
     )
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _as_moves(q: ArrayLike) -> np.ndarray:
+    """``q`` as a C-contiguous float64 array of at least 2 dimensions (itself when it is one)."""
+    if type(q) is np.ndarray and q.dtype is _F64 and q.ndim == 2 and q.flags.c_contiguous:
+        return q
+    return np.ascontiguousarray(np.atleast_2d(np.asarray(q, dtype=float)))
+
+
 def _run(
     cell: Cell,
     q_a: ArrayLike,
@@ -210,39 +220,60 @@ def _run(
     fraction: float,
     boxes: CellBoxes | None,
     report: bool,
-) -> MoveClearance:
-    from armtable.planners.cell.certified_kernel import certified_moves_kernel, certified_moves_serial
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's ``(free, found, certified, evaluations)`` (see :class:`MoveClearance`) of the moves.
 
+    Small batches (and any batch when numba runs on one thread) go to the serial kernel, which
+    gives the same results as the threaded one without its start-up cost.
+    """
     if margin < 0:
         raise ValueError(f"margin must be >= 0 m, got {margin}")
     if not tol > 0:
         raise ValueError(f"tol must be > 0 m, got {tol}")
     if not 0 < fraction <= 1:
         raise ValueError(f"fraction must be in (0, 1], got {fraction}")
-    boxes = boxes or CellBoxes.of(cell)
-    q_a = np.ascontiguousarray(np.atleast_2d(np.asarray(q_a, dtype=float)))
-    q_b = np.ascontiguousarray(np.atleast_2d(np.asarray(q_b, dtype=float)))
+    q_a, q_b = _as_moves(q_a), _as_moves(q_b)
     if q_a.shape != q_b.shape or q_a.shape[-1] != 7:
         raise ValueError(f"expected two (M, 7) arrays, got {q_a.shape} and {q_b.shape}")
     arm, table, geo = _prepared(cell, boxes, float(margin))
-    kernel = certified_moves_serial if len(q_a) < SERIAL_BELOW else certified_moves_kernel
-    return MoveClearance(*kernel(q_a, q_b, arm, table, geo, float(tol), float(fraction), report))
+    serial, threaded, threads = _KERNELS or _load_kernels()
+    if len(q_a) < SERIAL_BELOW or threads() == 1:
+        return serial(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 1)
+    return threaded(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 64)
+
+
+#: ``(serial kernel, threaded kernel, numba.get_num_threads)`` once loaded (numba is imported on first use).
+_KERNELS: tuple = ()
+
+
+def _load_kernels() -> tuple:
+    """Import the compiled kernels once; returns :data:`_KERNELS`."""
+    global _KERNELS
+    from numba import get_num_threads
+
+    from armtable.planners.cell.certified_kernel import certified_moves_kernel, certified_moves_serial
+
+    _KERNELS = (certified_moves_serial, certified_moves_kernel, get_num_threads)
+    return _KERNELS
 
 
 #: Lever arms and kernel geometry by (id(cell), id(boxes), margin); each entry keeps its cell and
-#: boxes alive, so an id is never reused while its entry exists.
+#: boxes alive, so an id is never reused while its entry exists. ``boxes=None`` is keyed by
+#: ``id(None)``: the cell's own boxes, collected once (the entry keeps them).
 _PREPARED: dict[tuple[int, int, float], tuple] = {}
 
 
-def _prepared(cell: Cell, boxes: CellBoxes, margin: float) -> tuple[np.ndarray, np.ndarray, tuple]:
+def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.ndarray, np.ndarray, tuple]:
     """``(arm levers, table levers, geometry)`` for the kernel, computed once per cell, boxes and margin."""
     key = (id(cell), id(boxes), margin)
-    if key not in _PREPARED:
+    entry = _PREPARED.get(key)
+    if entry is None:
         if len(_PREPARED) > 64:
             _PREPARED.clear()
-        arm, table = lever_arms(cell, boxes)
-        _PREPARED[key] = (cell, boxes, arm, table, _geometry(cell, boxes, margin))
-    return _PREPARED[key][2:]
+        own = boxes or CellBoxes.of(cell)
+        arm, table = lever_arms(cell, own)
+        entry = _PREPARED[key] = (cell, boxes, arm, table, _geometry(cell, own, margin))
+    return entry[2:]
 
 
 def certified_moves_collide(
@@ -259,7 +290,7 @@ def certified_moves_collide(
     ``margin`` (m): clearance every arm box except the tool must keep from the table side;
     ``tol`` (m): see the module docstring. Returns ``(M,)`` bool.
     """
-    return ~_run(cell, q_a, q_b, margin, tol, 1.0, boxes, False).free
+    return ~_run(cell, q_a, q_b, margin, tol, 1.0, boxes, False)[0]
 
 
 def move_clearance(
@@ -278,4 +309,4 @@ def move_clearance(
     certified clearance of a free move is at least ``(1 - fraction) * found + fraction * tol / 2``
     (more work than :func:`certified_moves_collide`, the same verdicts up to moves within ``tol``).
     """
-    return _run(cell, q_a, q_b, margin, tol, fraction, boxes, True)
+    return MoveClearance(*_run(cell, q_a, q_b, margin, tol, fraction, boxes, True))

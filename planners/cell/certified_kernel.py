@@ -22,8 +22,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from armtable.planners.cell.collision_kernel import _matvec, _rot_mul
-
 __all__ = ["certified_moves_kernel", "certified_moves_serial", "pair_gaps_kernel"]
 
 #: Capacity of the interval queue of one move; past half of it the queue is worked depth first.
@@ -32,9 +30,39 @@ QUEUE: int = 512
 MIN_AXIS: float = 1e-3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _turn(Rl, k, axis, angle):
+    """``Rl[k + 1] = Rl[k] @ R_axis(angle)`` for axis 1 (y) or 2 (z): collision_kernel's ``_rot_mul``, in place."""
+    c = np.cos(angle)
+    s = np.sin(angle)
+    for i in range(3):
+        a0, a1, a2 = Rl[k, i, 0], Rl[k, i, 1], Rl[k, i, 2]
+        if axis == 2:
+            Rl[k + 1, i, 0] = a0 * c + a1 * s
+            Rl[k + 1, i, 1] = -a0 * s + a1 * c
+            Rl[k + 1, i, 2] = a2
+        else:
+            Rl[k + 1, i, 0] = a0 * c - a2 * s
+            Rl[k + 1, i, 1] = a1
+            Rl[k + 1, i, 2] = a0 * s + a2 * c
+
+
+@njit(cache=True, inline="always")
+def _origin(Rl, pl, k, v0, v1, v2):
+    """``pl[k + 1] = pl[k] + Rl[k] @ (v0, v1, v2)`` (collision_kernel's ``_matvec``, then the sum)."""
+    x = Rl[k, 0, 0] * v0 + Rl[k, 0, 1] * v1 + Rl[k, 0, 2] * v2
+    y = Rl[k, 1, 0] * v0 + Rl[k, 1, 1] * v1 + Rl[k, 1, 2] * v2
+    z = Rl[k, 2, 0] * v0 + Rl[k, 2, 1] * v1 + Rl[k, 2, 2] * v2
+    pl[k + 1, 0], pl[k + 1, 1], pl[k + 1, 2] = pl[k, 0] + x, pl[k, 1] + y, pl[k, 2] + z
+
+
+@njit(cache=True, inline="always")
 def _link_frames(q, opw, offsets, Rl, pl, t):
-    """Rotations ``Rl`` (8, 3, 3) and origins ``pl`` (8, 3) of ARM_LINKS in the base for ``q`` (7,)."""
+    """Rotations ``Rl`` (8, 3, 3) and origins ``pl`` (8, 3) of ARM_LINKS in the base for ``q`` (7,).
+
+    The operations of collision_kernel's chain (``_rot_mul``, ``_matvec``), written out on the
+    buffers so that the compiler keeps them in registers (the same floating-point results).
+    """
     a1, a2, b, c1, c2, c3, c4, tool = opw[0], opw[1], opw[2], opw[3], opw[4], opw[5], opw[6], opw[7]
     for k in range(6):
         t[k] = q[k + 1] - offsets[k]
@@ -43,29 +71,30 @@ def _link_frames(q, opw, offsets, Rl, pl, t):
             Rl[0, i, j] = 1.0 if i == j else 0.0
         pl[0, i] = 0.0
         pl[1, i] = 0.0
-    _rot_mul(Rl[0], 2, t[0], Rl[1])
-    x, y, z = _matvec(Rl[1], a1, b, c1)
+    _turn(Rl, 0, 2, t[0])
+    x = Rl[1, 0, 0] * a1 + Rl[1, 0, 1] * b + Rl[1, 0, 2] * c1
+    y = Rl[1, 1, 0] * a1 + Rl[1, 1, 1] * b + Rl[1, 1, 2] * c1
+    z = Rl[1, 2, 0] * a1 + Rl[1, 2, 1] * b + Rl[1, 2, 2] * c1
     pl[2, 0], pl[2, 1], pl[2, 2] = x, y, z
-    _rot_mul(Rl[1], 1, t[1], Rl[2])
-    x, y, z = _matvec(Rl[2], 0.0, 0.0, c2)
-    pl[3, 0], pl[3, 1], pl[3, 2] = pl[2, 0] + x, pl[2, 1] + y, pl[2, 2] + z
-    _rot_mul(Rl[2], 1, t[2], Rl[3])
-    x, y, z = _matvec(Rl[3], a2, 0.0, c3)
-    pl[4, 0], pl[4, 1], pl[4, 2] = pl[3, 0] + x, pl[3, 1] + y, pl[3, 2] + z
-    _rot_mul(Rl[3], 2, t[3], Rl[4])
+    _turn(Rl, 1, 1, t[1])
+    _origin(Rl, pl, 2, 0.0, 0.0, c2)
+    _turn(Rl, 2, 1, t[2])
+    _origin(Rl, pl, 3, a2, 0.0, c3)
+    _turn(Rl, 3, 2, t[3])
     pl[5, 0], pl[5, 1], pl[5, 2] = pl[4, 0], pl[4, 1], pl[4, 2]
-    _rot_mul(Rl[4], 1, t[4], Rl[5])
-    x, y, z = _matvec(Rl[5], 0.0, 0.0, c4)
-    pl[6, 0], pl[6, 1], pl[6, 2] = pl[5, 0] + x, pl[5, 1] + y, pl[5, 2] + z
-    _rot_mul(Rl[5], 2, t[5], Rl[6])
+    _turn(Rl, 4, 1, t[4])
+    _origin(Rl, pl, 5, 0.0, 0.0, c4)
+    _turn(Rl, 5, 2, t[5])
     for i in range(3):
         for j in range(3):
             Rl[7, i, j] = Rl[6, i, j]
-    x, y, z = _matvec(Rl[6], 0.0, 0.0, tool)
+    x = Rl[6, 0, 0] * 0.0 + Rl[6, 0, 1] * 0.0 + Rl[6, 0, 2] * tool
+    y = Rl[6, 1, 0] * 0.0 + Rl[6, 1, 1] * 0.0 + Rl[6, 1, 2] * tool
+    z = Rl[6, 2, 0] * 0.0 + Rl[6, 2, 1] * 0.0 + Rl[6, 2, 2] * tool
     pl[7, 0], pl[7, 1], pl[7, 2] = pl[6, 0] + x, pl[6, 1] + y, pl[6, 2] + z
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     """Largest separating-axis gap (m) of two boxes over the 15 unit axes: a distance lower bound.
 
@@ -195,16 +224,27 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
         tc[n, 2] = tab_c[n, 2] + top
     half_tol = 0.5 * tol
     n_pairs = link_idx.shape[0] * n_tab
+    rho_max = -np.inf  # largest arm_rho + margin over the arm boxes
+    v_max = -np.inf  # largest pair speed
     # Pass 1: box centres, cheap bounds (squared centre-to-box distances), pairs by that distance.
     for m in range(link_idx.shape[0]):
         k = link_idx[m]
-        x, y, z = _matvec(Rl[k], arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])
-        cb[m, 0], cb[m, 1], cb[m, 2] = x + pl[k, 0], y + pl[k, 1], z + pl[k, 2]
-        wx, wy, wz = _matvec(Rwb, cb[m, 0], cb[m, 1], cb[m, 2])
-        ac[m, 0], ac[m, 1], ac[m, 2] = wx + pwb[0], wy + pwb[1], wz + pwb[2]
-        px, py, pz = ct * ac[m, 0] + st * ac[m, 1], -st * ac[m, 0] + ct * ac[m, 1], ac[m, 2] - top
+        # Centre in the base, then the world (the same operations as _matvec plus the origin).
+        v0, v1, v2 = arm_c[m, 0], arm_c[m, 1], arm_c[m, 2]
+        x = Rl[k, 0, 0] * v0 + Rl[k, 0, 1] * v1 + Rl[k, 0, 2] * v2 + pl[k, 0]
+        y = Rl[k, 1, 0] * v0 + Rl[k, 1, 1] * v1 + Rl[k, 1, 2] * v2 + pl[k, 1]
+        z = Rl[k, 2, 0] * v0 + Rl[k, 2, 1] * v1 + Rl[k, 2, 2] * v2 + pl[k, 2]
+        cb[m, 0], cb[m, 1], cb[m, 2] = x, y, z
+        wx = Rwb[0, 0] * x + Rwb[0, 1] * y + Rwb[0, 2] * z + pwb[0]
+        wy = Rwb[1, 0] * x + Rwb[1, 1] * y + Rwb[1, 2] * z + pwb[1]
+        wz = Rwb[2, 0] * x + Rwb[2, 1] * y + Rwb[2, 2] * z + pwb[2]
+        ac[m, 0], ac[m, 1], ac[m, 2] = wx, wy, wz
+        px, py, pz = ct * wx + st * wy, -st * wx + ct * wy, wz - top
         posed[m] = False
         a1[m] = np.inf
+        rm = arm_rho[m] + margin[m]
+        if rm > rho_max:
+            rho_max = rm
         for n in range(n_tab):
             p = m * n_tab + n
             gx = max(abs(px - tab_c[n, 0]) - tab_h[n, 0], 0.0)
@@ -214,7 +254,10 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
             if d2 == 0.0:  # the arm box's centre is inside the table-side box
                 return -1.0, -margin[m], -margin[m]
             pd[p] = d2
-            pv[p] = speed[m, n]
+            v = speed[m, n]
+            pv[p] = v
+            if v > v_max:
+                v_max = v
             i = p
             while i > 0 and pd[order[i - 1]] > d2:
                 order[i] = order[i - 1]
@@ -224,6 +267,16 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
     r = cap
     for i in range(n_pairs):
         p = order[i]
+        # Every pair from here on is at least this far: when even the largest reach any of them
+        # could have (rounding is monotone) does not get there, none is examined nor posed.
+        far = rho_max + max(tol, half_tol + v_max * r / fraction)
+        if pd[p] >= far * far:
+            if report:
+                for j in range(i, n_pairs):
+                    p = order[j]
+                    m = p // n_tab
+                    pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+            break
         m, n = p // n_tab, p % n_tab
         v = pv[p]
         reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
@@ -349,12 +402,14 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
     return True, e_min, e_cert, evals
 
 
-def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report):
+def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report, n_chunks):
     """Certified verdicts of moves ``qa[m] -> qb[m]`` (M, 7).
 
     ``arm_lever`` (Ba, 7), ``tab_lever`` (Bt, 7): metres per radian of each joint (see
-    :func:`armtable.planners.cell.certified.lever_arms`). Returns ``free`` (M,) bool, ``e_min`` (M,),
-    ``e_cert`` (M,) metres (inf unless ``report``) and ``evaluations`` (M,) int64.
+    :func:`armtable.planners.cell.certified.lever_arms`). The moves are worked in at most
+    ``n_chunks`` chunks, one set of work buffers each (1 on the calling thread: small batches
+    then pay for one set). Returns ``free`` (M,) bool, ``e_min`` (M,), ``e_cert`` (M,) metres
+    (inf unless ``report``) and ``evaluations`` (M,) int64.
     """
     n_moves = qa.shape[0]
     n_arm, n_tab = arm_lever.shape[0], tab_lever.shape[0]
@@ -362,8 +417,8 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report
     e_min = np.empty(n_moves)
     e_cert = np.empty(n_moves)
     evals = np.zeros(n_moves, dtype=np.int64)
-    n_chunks = min(64, n_moves)
-    chunk = (n_moves + n_chunks - 1) // max(n_chunks, 1)
+    n_chunks = max(min(n_chunks, n_moves), 1)
+    chunk = (n_moves + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
         work = _scratch(n_arm, n_tab)
         speed = np.empty((n_arm, n_tab))
@@ -378,7 +433,7 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report
     return free, e_min, e_cert, evals
 
 
-#: Certified verdicts, threads over chunks of moves (large batches).
+#: Certified verdicts, threads over chunks of moves (large batches; ``n_chunks`` 64).
 certified_moves_kernel = njit(cache=True, parallel=True)(_certified_moves_py)
-#: The same on the calling thread (small batches do not pay for a thread pool).
+#: The same on the calling thread (small batches do not pay for a thread pool; ``n_chunks`` 1).
 certified_moves_serial = njit(cache=True)(_certified_moves_py)
