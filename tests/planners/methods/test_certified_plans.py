@@ -19,7 +19,7 @@ def _short(method: str):
     if method == "joint":
         return make_options("joint", max_kicks=3, time_limit=120)
     if REGISTRY[method].takes_method:
-        return make_options(method, max_orders=2)
+        return make_options(method, max_orders=8)
     return make_options(method)
 
 
