@@ -25,7 +25,7 @@ import numpy as np
 
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
-from armtable.planners.cell.moves import COLLISION_MODES, check_collision_mode
+from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import move_cost
 from armtable.planners.solution import SOLUTION_FORMAT
@@ -70,11 +70,14 @@ def planned_collision(solution: dict[str, Any]) -> dict[str, Any]:
     settings = settings if isinstance(settings, dict) else {}
     placed = settings.get("placement_settings")
     source = placed if isinstance(placed, dict) and "collision" in placed else settings
-    collision = source.get("collision", "certified")
-    margin = source.get("margin", 0.0)
-    if collision not in COLLISION_MODES or not isinstance(margin, int | float) or isinstance(margin, bool):
+    planned = {"collision": source.get("collision", "certified"), "margin": source.get("margin", 0.0)}
+    try:
+        if isinstance(planned["margin"], bool):
+            raise TypeError("margin: a number, not a bool")
+        check_collision_mode(planned["collision"], float(planned["margin"]))
+    except (TypeError, ValueError):
         return {"collision": "certified", "margin": 0.0}
-    return {"collision": collision, "margin": float(margin)}
+    return {"collision": planned["collision"], "margin": float(planned["margin"])}
 
 
 def verify_solution(

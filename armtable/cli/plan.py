@@ -108,12 +108,14 @@ _METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin"
 
 def _solve_options(args: argparse.Namespace) -> object:
     """The method's options, built by the method registry from the flags given."""
-    from armtable.planners.methods import REGISTRY, make_options
+    from armtable.planners.methods import make_options
+    from armtable.planners.methods.registry import check_method
 
     where = "<command line>"
-    spec = REGISTRY.get(args.method)
-    if spec is None:
-        raise InputError(where, "--method", f"unknown method {args.method!r}; known: {list(REGISTRY)}")
+    try:
+        spec = check_method(args.method)
+    except ValueError as exc:
+        raise InputError(where, "--method", str(exc)) from None
     if not args.time_limit > 0:
         raise InputError(where, "--time-limit", f"must be > 0 s, got {args.time_limit}")
     known = {f.name for f in dataclasses.fields(spec.options)}

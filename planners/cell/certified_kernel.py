@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from armtable.planners.cell.collision_kernel import place_table
+
 __all__ = ["certified_moves_kernel", "certified_moves_serial", "pair_gaps_kernel"]
 
 #: Capacity of the interval queue of one move; past half of it the queue is worked depth first.
@@ -214,14 +216,8 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
     for k in range(7):
         q[k] = qa[k] + s * (qb[k] - qa[k])
     _link_frames(q, opw, offsets, Rl, pl, t)
-    ct = np.cos(q[0])
-    st = np.sin(q[0])
+    ct, st = place_table(q[0], tab_c, top, Rt, tc)
     n_tab = tab_c.shape[0]
-    Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
-    for n in range(n_tab):
-        tc[n, 0] = ct * tab_c[n, 0] - st * tab_c[n, 1]
-        tc[n, 1] = st * tab_c[n, 0] + ct * tab_c[n, 1]
-        tc[n, 2] = tab_c[n, 2] + top
     half_tol = 0.5 * tol
     n_pairs = link_idx.shape[0] * n_tab
     rho_max = -np.inf  # largest arm_rho + margin over the arm boxes

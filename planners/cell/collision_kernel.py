@@ -58,6 +58,23 @@ def _overlap(ca, Ra, ha, cb, Rb, hb, eps, R, AbsR, t):
     return True
 
 
+@njit(cache=True, inline="always")
+def place_table(theta0, tab_c, top, Rt, tc):
+    """Table-side boxes at table angle ``theta0``: rotation ``Rt`` (3, 3) and centres ``tc`` (Bt, 3).
+
+    ``tab_c`` are the centres in the table frame, ``top`` the table frame's height (m). Returns
+    ``(cos, sin)`` of the angle for callers that turn other points into the table frame.
+    """
+    ct = np.cos(theta0)
+    st = np.sin(theta0)
+    Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
+    for k in range(tab_c.shape[0]):
+        tc[k, 0] = ct * tab_c[k, 0] - st * tab_c[k, 1]
+        tc[k, 1] = st * tab_c[k, 0] + ct * tab_c[k, 1]
+        tc[k, 2] = tab_c[k, 2] + top
+    return ct, st
+
+
 @njit(cache=True)
 def _rot_mul(A, axis, angle, out):
     """out = A @ R_axis(angle) for axis 1 (y) or 2 (z)."""
@@ -123,14 +140,8 @@ def _config_collides(q, opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, t
     x, y, z = _matvec(Rl[6], 0.0, 0.0, tool)
     pl[7, 0], pl[7, 1], pl[7, 2] = pl[6, 0] + x, pl[6, 1] + y, pl[6, 2] + z
     # Table boxes in the world.
-    ct = np.cos(q[0])
-    st = np.sin(q[0])
+    place_table(q[0], tab_c, top, Rt, tc)
     n_tab = tab_c.shape[0]
-    Rt[0, 0], Rt[0, 1], Rt[1, 0], Rt[1, 1], Rt[2, 2] = ct, -st, st, ct, 1.0
-    for k in range(n_tab):
-        tc[k, 0] = ct * tab_c[k, 0] - st * tab_c[k, 1]
-        tc[k, 1] = st * tab_c[k, 0] + ct * tab_c[k, 1]
-        tc[k, 2] = tab_c[k, 2] + top
     for m in range(link_idx.shape[0]):
         k = link_idx[m]
         x, y, z = _matvec(Rl[k], arm_c[m, 0], arm_c[m, 1], arm_c[m, 2])

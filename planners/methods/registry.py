@@ -123,9 +123,11 @@ def make_options(method: str, *, from_cli: bool = False, **fields: Any) -> Any:
 
 
 def graph_for(instance: Instance, options: Any) -> SearchGraph:
-    """The search graph that ``options`` (any method's) searches: the fine grid, its collision mode."""
-    return build_graph(instance, collision=getattr(options, "collision", "certified"),
-                       margin=getattr(options, "margin", 0.0))  # fmt: skip
+    """The search graph that ``options`` (any method's) searches: the fine grid, its spin step and
+    collision mode where the options have them, :func:`~armtable.planners.search.build_graph`'s
+    defaults where not."""
+    fields = {name: getattr(options, name) for name in ("spin_step", "collision", "margin") if hasattr(options, name)}
+    return build_graph(instance, **fields)
 
 
 def solve(
