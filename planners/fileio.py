@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "read_json", "write_atomic", "write_json"]
+__all__ = ["InputError", "check_output_dir", "check_output_file", "read_json", "write_atomic", "write_json"]
 
 
 class InputError(ValueError):
@@ -24,6 +24,51 @@ class InputError(ValueError):
         self.source, self.field, self.reason = str(source), field, reason
         where = f"{self.source}: {field}" if field else self.source
         super().__init__(f"{where}: {reason}".replace("\n", " "))
+
+
+def _check_parents(path: Path, field: str) -> None:
+    """InputError unless the nearest existing ancestor of ``path`` is a folder we can write in."""
+    parent = path.parent
+    while not parent.exists():
+        if parent == parent.parent:
+            break
+        parent = parent.parent
+    if not parent.is_dir():
+        raise InputError(path, field, f"cannot be created: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(path, field, f"cannot be created: no write permission in {parent}")
+
+
+def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
+    """``path`` as a :class:`Path` if a file can be written there, else an :class:`InputError`.
+
+    For commands to call before any long work, so that a result is never computed only to find
+    it cannot be saved. Creates nothing; :func:`write_atomic` creates missing folders.
+    """
+    path = Path(path)
+    if "\0" in str(path):
+        raise InputError(repr(str(path)), field, "a path cannot hold a NUL character")
+    if path.is_dir():
+        raise InputError(path, field, "is a folder, expected a file path")
+    _check_parents(path, field)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError(path, field, "exists and is not writable")
+    return path
+
+
+def check_output_dir(path: str | os.PathLike[str], field: str) -> Path:
+    """``path`` as a :class:`Path` if it is or can become a folder we can write in, else an :class:`InputError`."""
+    path = Path(path)
+    if "\0" in str(path):
+        raise InputError(repr(str(path)), field, "a path cannot hold a NUL character")
+    if path.exists():
+        if not path.is_dir():
+            raise InputError(path, field, "is a file, expected a folder")
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise InputError(path, field, "no write permission in this folder")
+        return path
+    _check_parents(path, field)
+    return path
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:
@@ -55,12 +100,18 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Parse a JSON file; a missing file or bad JSON is an :class:`InputError`."""
     path = Path(path)
+    if "\0" in str(path):
+        raise InputError(repr(str(path)), "", "a path cannot hold a NUL character")
     if not path.exists():
         raise InputError(path, "", "no such file")
     if path.is_dir():
         raise InputError(path, "", "is a directory, expected a JSON file")
     try:
         return json.loads(path.read_text())  # NaN/Infinity parse; field validators reject them by name
+    except OSError as e:
+        raise InputError(path, "", f"cannot be read ({e.strerror or e})") from None
+    except RecursionError:
+        raise InputError(path, "", "invalid JSON: nested too deeply") from None
     except UnicodeDecodeError as e:
         raise InputError(path, "", f"not UTF-8 text ({e.reason})") from None
     except json.JSONDecodeError as e:

@@ -18,6 +18,7 @@ form, format ``armtable-solution/1``) is valid for an instance when:
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,13 +46,49 @@ class Verdict:
     """Result of :func:`verify_solution`: valid or not, every reason, and T recomputed (s).
 
     ``clearances`` (m): per move, the smallest arm-to-table distance the certified check found
-    (empty when collisions were not checked the certified way).
+    (NaN for a move not checked because an end is outside the joint limits; empty when
+    collisions were not checked the certified way).
     """
 
     valid: bool
     errors: list[str] = field(default_factory=list)
     working_time: float = float("nan")
     clearances: list[float] = field(default_factory=list)
+
+
+#: Joint values outside their limits listed one by one before the rest are counted.
+_MAX_LISTED = 20
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for one-line messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _number(value: Any) -> float | None:
+    """``value`` as a finite float, or None if it is not a (finite, float-sized) JSON number."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    try:
+        value = float(value)
+    except OverflowError:
+        return None
+    return value if np.isfinite(value) else None
+
+
+def _path_rows(value: Any) -> tuple[np.ndarray | None, str]:
+    """``(R, 7)`` float rows of a solution's path, or None and why not (the reason names the row)."""
+    if not isinstance(value, list):
+        return None, f"expected a list of rows, got {type(value).__name__}"
+    for r, row in enumerate(value):
+        if not (isinstance(row, list) and len(row) == 7):
+            return None, f"row {r}: expected 7 joint values (table angle, J1..J6), got {_short(row)}"
+        if any(_number(x) is None for x in row):
+            return None, f"row {r}: expected 7 finite numbers (rad), got {_short(row)}"
+    if not value:
+        return None, "no rows"
+    return np.array(value, dtype=float), ""
 
 
 def path_working_time(instance: Instance, path: np.ndarray) -> float:
@@ -95,45 +132,50 @@ def verify_solution(
     ``margin`` (m): the clearance the certified check asks of every arm link but the tool.
     """
     check_collision_mode(collision, margin)
-    errors: list[str] = []
     if not isinstance(solution, dict):
-        return Verdict(False, ["solution: expected a JSON object"])
+        return Verdict(False, [f"solution: expected a JSON object, got {type(solution).__name__}"])
+    errors: list[str] = []
     if solution.get("format") != SOLUTION_FORMAT:
-        errors.append(f"format: expected {SOLUTION_FORMAT!r}, got {solution.get('format')!r}")
+        errors.append(f"format: expected {SOLUTION_FORMAT!r}, got {_short(solution.get('format'))}")
     missing = [k for k in ("order", "path", "at_goal", "working_time_s") if k not in solution]
     if missing:
         return Verdict(False, [*errors, f"missing fields: {', '.join(missing)}"])
     if solution.get("instance") not in (None, instance.name):
-        errors.append(f"instance: solution is for {solution.get('instance')!r}, not {instance.name!r}")
+        errors.append(f"instance: solution is for {_short(solution.get('instance'))}, not {instance.name!r}")
 
     ids = instance.goal_ids()
     order = solution["order"]
-    if not isinstance(order, list) or sorted(map(str, order)) != sorted(ids) or len(set(order)) != len(order):
-        errors.append("order: not a permutation of the instance's goal ids")
-        return Verdict(False, errors)
-    try:
-        path = np.array(solution["path"], dtype=float)
-        at_goal = np.array(solution["at_goal"], dtype=int)
-        claimed = float(solution["working_time_s"])
-    except (TypeError, ValueError) as e:
-        return Verdict(False, [*errors, f"path/at_goal/working_time_s: not numeric ({e})"])
-    if path.ndim != 2 or path.shape[1] != 7 or len(path) < len(ids) + 2:
-        return Verdict(False, [*errors, f"path: expected shape (>= {len(ids) + 2}, 7), got {path.shape}"])
-    if not np.all(np.isfinite(path)):
-        return Verdict(False, [*errors, "path: contains NaN or infinity"])
-    if at_goal.shape != (len(ids),) or np.any(np.diff(at_goal) <= 0) or at_goal[0] < 1 or at_goal[-1] > len(path) - 2:
-        errors.append("at_goal: expected one increasing row index in 1..len(path)-2 per goal")
-        return Verdict(False, errors)
+    if not (isinstance(order, list) and all(isinstance(g, str) for g in order) and sorted(order) == sorted(ids)):
+        return Verdict(False, [*errors, "order: not a permutation of the instance's goal ids"])
+    path, problem = _path_rows(solution["path"])
+    if path is None:
+        return Verdict(False, [*errors, f"path: {problem}"])
+    if len(path) < len(ids) + 2:
+        expected = f"expected at least {len(ids) + 2} rows (home, goals, home), got {len(path)}"
+        return Verdict(False, [*errors, f"path: {expected}"])
+    at_goal = solution["at_goal"]
+    if not (isinstance(at_goal, list) and len(at_goal) == len(ids)
+            and all(type(r) is int and 1 <= r <= len(path) - 2 for r in at_goal)
+            and all(a < b for a, b in itertools.pairwise(at_goal))):  # fmt: skip
+        return Verdict(False, [*errors, "at_goal: expected one increasing row index in 1..len(path)-2 per goal"])
+    at_goal = np.array(at_goal, dtype=int)
+    claimed = _number(solution["working_time_s"])
+    if claimed is None:
+        errors.append(f"working_time_s: expected a finite number of seconds, got {_short(solution['working_time_s'])}")
 
     cell = instance.cell
     home = np.asarray(instance.home)
     for end, row in (("first", path[0]), ("last", path[-1])):
         if np.abs(row - home).max() > 1e-6:
             errors.append(f"path: {end} row is not the home configuration")
-    below = path < cell.lower - 1e-9
-    above = path > cell.upper + 1e-9
-    for r, j in zip(*np.nonzero(below | above), strict=True):
-        errors.append(f"path[{r}]: joint {j} = {path[r, j]:.6f} rad is outside its limits")
+    outside = (path < cell.lower - 1e-9) | (path > cell.upper + 1e-9)
+    bad = list(zip(*np.nonzero(outside), strict=True))
+    for r, j in bad[:_MAX_LISTED]:
+        errors.append(f"path[{r}]: joint {j} = {path[r, j]:.6g} rad is outside its limits"
+                      f" [{cell.lower[j]:.4f}, {cell.upper[j]:.4f}] (its moves are not collision-checked)")  # fmt: skip
+    if len(bad) > _MAX_LISTED:
+        errors.append(f"path: {len(bad) - _MAX_LISTED} more joint values outside their limits")
+    in_limits = ~outside.any(axis=1)
 
     poses = instance.goal_poses()
     goal_index = {gid: i for i, gid in enumerate(ids)}
@@ -157,6 +199,10 @@ def verify_solution(
     if check_collisions:
         checker = FCLChecker(cell)
         for r in range(len(path) - 1):
+            if not (in_limits[r] and in_limits[r + 1]):
+                if collision == "certified":
+                    clearances.append(float("nan"))  # not checked: an end is outside the joint limits
+                continue
             if collision == "sampled":
                 if checker.move_collides(path[r], path[r + 1], step):
                     errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, 1 degree sampling)")
@@ -169,7 +215,8 @@ def verify_solution(
                 errors.append(f"move path[{r}] -> path[{r + 1}] collides (python-fcl, certified"
                               f"{f', margin {margin:g} m' if margin else ''}): {why}")  # fmt: skip
 
-    T = path_working_time(instance, path)
-    if not np.isclose(claimed, T, rtol=1e-9, atol=1e-9):
-        errors.append(f"working_time_s: claims {claimed:.9f} s, the path takes {T:.9f} s")
+    with np.errstate(over="ignore"):
+        T = path_working_time(instance, path)
+    if claimed is not None and not np.isclose(claimed, T, rtol=1e-9, atol=1e-9):
+        errors.append(f"working_time_s: claims {claimed:.10g} s, the path takes {T:.10g} s")
     return Verdict(not errors, errors, T, clearances)

@@ -19,27 +19,17 @@ import argparse
 import dataclasses
 import sys
 
-from armtable.planners.fileio import InputError
+from armtable.cli.args import MAX_TIME_LIMIT, integer, real
+from armtable.planners.fileio import check_output_dir
 
 __all__ = ["register"]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from armtable.experiments.records import read_results
     from armtable.experiments.runner import Runner, RunnerOptions
 
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise InputError("<command line>", "--time-limit", f"must be > 0 s, got {args.time_limit}")
+    check_output_dir(args.out, "--out")
     options = RunnerOptions(backend=args.backend, time_limit=args.time_limit, seeds=args.seeds, progress=not args.quiet)
     if args.workers is not None:
         options = dataclasses.replace(options, workers=args.workers)
@@ -68,11 +58,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="run a suite into a folder; rerun to resume")
     r.add_argument("suite", help="built-in suite (paper, learning) or a suite YAML file")
     r.add_argument("--out", required=True, help="output folder (results.csv, report.md, figures, runs/)")
-    r.add_argument("--workers", type=_positive_int, help="parallel runs (default: the CPUs available)")
+    r.add_argument("--workers", type=integer(1, 1024), help="parallel runs (default: the CPUs available)")
     backends = "local worker processes (default) or Ray ($ARMTABLE_RAY_ADDRESS, else a local Ray)"
     r.add_argument("--backend", choices=["local", "ray"], default="local", help=backends)
-    r.add_argument("--time-limit", type=float, help="calc-time limit per run in s, for every method (overrides suite)")
-    r.add_argument("--seeds", type=_positive_int, help="solver seeds 0..K-1 (overrides the suite's seeds)")
+    r.add_argument("--time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True),
+                   help="calc-time limit per run in s, for every method (overrides suite)")
+    r.add_argument("--seeds", type=integer(1, 1000), help="solver seeds 0..K-1 (overrides the suite's seeds)")
     r.add_argument("--quiet", action="store_true", help="no progress display")
     r.set_defaults(func=_cmd_run)
 

@@ -7,17 +7,20 @@ import argparse
 import sys
 from pathlib import Path
 
-from armtable.planners.fileio import InputError
+from armtable.cli.args import MAX_SEED, integer
+from armtable.cli.plan import MAX_GOALS
+from armtable.planners.fileio import InputError, check_output_dir, check_output_file
 
 __all__ = ["register"]
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
     where = "<command line>"
-    if args.timesteps < 1:
-        raise InputError(where, "--timesteps", f"must be >= 1, got {args.timesteps}")
     if args.resume is not None and not Path(args.resume).is_file():
         raise InputError(args.resume, "--resume", "no such checkpoint file")
+    if args.n_goals and args.n_goals[0] > args.n_goals[1]:
+        raise InputError(where, "--n-goals", f"LOW must be <= HIGH, got {args.n_goals[0]} {args.n_goals[1]}")
+    check_output_dir(args.out, "--out")
     extra = {"n_goals": tuple(args.n_goals)} if args.n_goals else {}
     try:
         if args.algo == "reinforce":
@@ -74,8 +77,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     bad = [p for p in args.placement if p not in METHODS]
     if bad:
         raise InputError("<command line>", "--placement", f"unknown method {bad[0]!r}; known: {list(METHODS)}")
-    if args.samples < 1:
-        raise InputError("<command line>", "--samples", f"must be >= 1, got {args.samples}")
+    check_output_file(args.out, "--out")
     planners = _planners(args.agents)
     instances = _instances(args.instances)
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
@@ -92,10 +94,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     t.add_argument("--env", choices=["goal_ordering", "table_angle"], default="goal_ordering")
     t.add_argument("--algo", choices=["ppo", "reinforce"], default="ppo",
                    help="ppo: sb3-contrib MaskablePPO; reinforce: the attention/pointer model (goal_ordering only)")
-    t.add_argument("--timesteps", type=int, required=True,
+    t.add_argument("--timesteps", type=integer(1, 10**10), required=True,
                    help="training budget: env steps (ppo) or decoded goals (reinforce)")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--n-goals", type=int, nargs=2, metavar=("LOW", "HIGH"),
+    t.add_argument("--seed", type=integer(0, MAX_SEED), default=0)
+    t.add_argument("--n-goals", type=integer(1, MAX_GOALS), nargs=2, metavar=("LOW", "HIGH"),
                    help="N range of the training objects (default: ppo 10 25, reinforce 10 50)")
     t.add_argument("--resume", help="checkpoint to continue from (a .pt or .zip of the run's checkpoints)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -109,12 +111,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="instance JSON files, folders of them, or paper object names (obj1..obj6)")
     e.add_argument("--decode", nargs="+", choices=["greedy", "sample"], default=["greedy"],
                    help="agents' decoding: greedy, and/or the best of --samples samples")
-    e.add_argument("--samples", type=int, default=16, help="samples per instance for --decode sample (default 16)")
+    e.add_argument("--samples", type=integer(1, 10_000), default=16,
+                   help="samples per instance for --decode sample (default 16)")
     e.add_argument("--placement", nargs="+", default=["gm"],
                    help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1)")
     e.add_argument("--improve", choices=["2opt"], help="local search on each order before placement: 2-opt on the"
                    " cheapest-move matrix (not for agents that place the goals themselves)")
-    e.add_argument("--seed", type=int, default=0, help="seed of the sampled decoding and of LKH")
+    e.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the sampled decoding and of LKH")
     e.add_argument("--no-collision", action="store_true", help="verify without the (slow) python-fcl collision check")
     e.add_argument("--no-bound", action="store_true", help="do not compute each instance's lower bound and gaps")
     e.add_argument("--out", required=True, help="CSV file to write; solutions go to solutions/ beside it")

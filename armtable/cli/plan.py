@@ -13,10 +13,15 @@ import sys
 import time
 from pathlib import Path
 
-from armtable.planners.fileio import InputError
+from armtable.cli.args import MAX_SEED, MAX_TIME_LIMIT, integer, real
+from armtable.planners.cell.moves import MAX_MARGIN
+from armtable.planners.fileio import InputError, check_output_dir, check_output_file
 from armtable.planners.problem.generator import resolve_instance
 
-__all__ = ["register", "stderr_progress"]
+__all__ = ["MAX_GOALS", "register", "stderr_progress"]
+
+#: Most goals ``generate random`` makes in one object (the paper's largest has 75).
+MAX_GOALS = 1000
 
 
 def stderr_progress(message: str) -> None:
@@ -34,6 +39,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         out = Path(args.out)
         if out.suffix == ".json":
             raise InputError(out, "--out", "for 'generate paper' give a folder, not a .json file")
+        check_output_dir(out, "--out")
         for name in PAPER_OBJECTS:
             instance = paper_instance(name, random_spin=args.random_spin, free_spin=args.free_spin)
             path = save_instance(instance, out / f"{name}.json")
@@ -43,13 +49,15 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     if len(goals) not in (1, 2) or min(goals) < 1 or goals[0] > goals[-1]:
         reason = "'generate random' needs --goals N or --goals LOW HIGH with 1 <= LOW <= HIGH"
         raise InputError("<command line>", "--goals", reason)
-    if args.count < 1:
-        raise InputError("<command line>", "--count", f"must be >= 1, got {args.count}")
     if args.count > 1 and args.name:
         raise InputError("<command line>", "--name", "give no --name with --count > 1 (names carry N and seed)")
     out = Path(args.out)
     if args.count > 1 and out.suffix == ".json":
         raise InputError(out, "--out", "with --count > 1 give a folder, not a .json file")
+    if args.count > 1 or out.is_dir() or not out.suffix:
+        check_output_dir(out, "--out")
+    else:
+        check_output_file(out, "--out")
     low, high = goals[0], goals[-1]
     for k in range(args.count):
         n = low if args.count == 1 else round(low + (high - low) * k / (args.count - 1))
@@ -65,6 +73,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from armtable.planners.cell.urdf import write_urdf
 
+    check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
     path = write_urdf(instance.cell, args.out, name=instance.cell.name)
     print(path, file=sys.stderr)
@@ -116,8 +125,6 @@ def _solve_options(args: argparse.Namespace) -> object:
         spec = check_method(args.method)
     except ValueError as exc:
         raise InputError(where, "--method", str(exc)) from None
-    if not args.time_limit > 0:
-        raise InputError(where, "--time-limit", f"must be > 0 s, got {args.time_limit}")
     known = {f.name for f in dataclasses.fields(spec.options)}
     fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known}
     for name in _METHOD_FIELDS:
@@ -141,6 +148,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from armtable.planners.methods.registry import graph_for
 
     options = _solve_options(args)
+    check_output_file(args.out, "--out")  # before the work: a result that cannot be saved is lost
     instance = resolve_instance(args.instance)
     progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
@@ -174,6 +182,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 def _cmd_bound(args: argparse.Namespace) -> int:
     from armtable.planners.bound import instance_bound
 
+    if args.out:
+        check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
     start = time.perf_counter()
     bound = instance_bound(instance)
@@ -189,22 +199,25 @@ def _cmd_bound(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
+    from armtable.planners.cell.moves import check_collision_mode
     from armtable.planners.fileio import read_json
     from armtable.planners.verify import verify_solution
 
-    instance = resolve_instance(args.instance)
     margin = 0.0 if args.margin is None else args.margin
     try:
-        verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision,
-                                  collision=args.collision, margin=margin)  # fmt: skip
-    except ValueError as exc:  # a bad mode or margin
+        check_collision_mode(args.collision, margin)
+    except ValueError as exc:
         raise InputError("<command line>", "--margin", str(exc)) from None
+    instance = resolve_instance(args.instance)
+    verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision,
+                              collision=args.collision, margin=margin)  # fmt: skip
     if args.json:
         import json
 
         print(json.dumps({"valid": verdict.valid, "instance": instance.name, "working_time_s": verdict.working_time,
                           "collision": None if args.no_collision else args.collision, "margin_m": margin,
-                          "clearance_m": verdict.clearances, "errors": verdict.errors}))  # fmt: skip
+                          "clearance_m": [c if c == c else None for c in verdict.clearances],  # NaN: not checked
+                          "errors": verdict.errors}))  # fmt: skip
         return 0 if verdict.valid else 1
     if verdict.valid:
         print(f"valid: {instance.name}, T = {verdict.working_time:.4f} s")
@@ -220,6 +233,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     from armtable.planners.fileio import read_json
     from armtable.planners.verify import verify_solution
 
+    check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
     solution = read_json(args.solution)
     verdict = verify_solution(instance, solution, check_collisions=False)
@@ -243,10 +257,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
     g.add_argument("kind", choices=["paper", "random"])
     g.add_argument("--out", required=True, help="folder (paper) or file/folder (random)")
-    g.add_argument("--goals", type=int, nargs="+", metavar="N",
+    g.add_argument("--goals", type=integer(1, MAX_GOALS), nargs="+", metavar="N",
                    help="number of goals (random); LOW HIGH with --count: N spread evenly over the range")
-    g.add_argument("--count", type=int, default=1, help="objects to write (random; seeds SEED..SEED+COUNT-1)")
-    g.add_argument("--seed", type=int, default=0, help="seed of the (first) random object (default 0)")
+    g.add_argument("--count", type=integer(1, 10_000), default=1,
+                   help="objects to write (random; seeds SEED..SEED+COUNT-1)")
+    g.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the (first) random object (default 0)")
     g.add_argument("--name", help="instance name (random; default random_n<N>_s<seed>)")
     g.add_argument("--random-spin", action="store_true", help="random tool spin about each approach axis")
     g.add_argument("--free-spin", action="store_true", help="mark every goal free to turn about its approach axis")
@@ -259,7 +274,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     i = sub.add_parser("info", help="IK solutions and valid table angles of every goal")
     i.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
-    i.add_argument("--step-deg", type=float, default=5.0, help="table angle step in degrees (default 5)")
+    i.add_argument("--step-deg", type=real(0.01, 180.0), default=5.0, help="table angle step in degrees (default 5)")
     i.set_defaults(func=_cmd_info)
 
     so = sub.add_parser("solve", help="order the goals and plan table angles and arm configurations")
@@ -269,19 +284,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         default="rs_dm1",
         help=_method_help(),
     )
-    so.add_argument("--time-limit", type=float, default=1200.0, help="calculation-time limit in s (default 1200)")
-    so.add_argument("--seed", type=int, default=0, help="seed of the LKH runs (default 0)")
+    so.add_argument("--time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True), default=1200.0,
+                    help="calculation-time limit in s (default 1200)")
+    so.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the LKH runs (default 0)")
     so.add_argument("--one-branch", action="store_true", help="one IK branch per table angle (the paper's setting)")
-    so.add_argument("--max-orders", type=int, help="stop after this many goal orders")
+    so.add_argument("--max-orders", type=integer(1, 10**9), help="stop after this many goal orders")
     so.add_argument(
         "--max-kicks",
-        type=int,
+        type=integer(0, 10**9),
         help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
     )
     so.add_argument("--collision", choices=["certified", "sampled"],
                     help="what a collision-free move is: certified (every configuration of the move; the default)"
                     " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip
-    so.add_argument("--margin", type=float, help="certified: clearance (m) every arm link but the tool keeps")
+    so.add_argument("--margin", type=real(0.0, MAX_MARGIN),
+                    help="certified: clearance (m) every arm link but the tool keeps")
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")
@@ -299,7 +316,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--collision", choices=["certified", "sampled"], default="certified",
                    help="certified (every configuration of each move, python-fcl distances; the default) or"
                    " sampled (python-fcl at 1-degree samples, the paper's definition)")  # fmt: skip
-    v.add_argument("--margin", type=float, help="certified: clearance (m) every arm link but the tool must keep")
+    v.add_argument("--margin", type=real(0.0, MAX_MARGIN),
+                   help="certified: clearance (m) every arm link but the tool must keep")
     v.add_argument("--json", action="store_true", help="print the verdict as JSON, with every move's clearance (m)")
     v.set_defaults(func=_cmd_verify)
 
@@ -307,7 +325,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     a.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
     a.add_argument("solution", help="solution JSON file")
     a.add_argument("--out", required=True, help="GIF file to write")
-    a.add_argument("--fps", type=int, default=20, help="frames per second of the GIF (default 20)")
-    a.add_argument("--step", type=float, default=0.05, help="working time between frames in s (default 0.05)")
+    a.add_argument("--fps", type=integer(1, 100), default=20, help="frames per second of the GIF (default 20)")
+    a.add_argument("--step", type=real(0.001, 10.0), default=0.05,
+                   help="working time between frames in s (default 0.05)")
     a.set_defaults(func=_cmd_animate)
 

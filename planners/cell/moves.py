@@ -18,18 +18,22 @@ from armtable.planners.cell.certified import certified_moves_collide
 from armtable.planners.cell.collision import CellBoxes, moves_collide
 from armtable.planners.cell.model import Cell
 
-__all__ = ["COLLISION_MODES", "check_collision_mode", "moves_collide_in_mode"]
+__all__ = ["COLLISION_MODES", "MAX_MARGIN", "check_collision_mode", "moves_collide_in_mode"]
 
 #: The definitions of a collision-free move, the default first.
 COLLISION_MODES: tuple[str, ...] = ("certified", "sampled")
 
 
+#: Largest clearance (m) a margin may ask for: more than a metre leaves no robot cell anything to do.
+MAX_MARGIN = 1.0
+
+
 def check_collision_mode(collision: str, margin: float) -> None:
-    """ValueError unless ``collision`` is a mode and ``margin`` (m) is finite, >= 0 and certified-only."""
+    """ValueError unless ``collision`` is a mode and ``margin`` (m) is in [0, MAX_MARGIN] and certified-only."""
     if collision not in COLLISION_MODES:
         raise ValueError(f"collision must be one of {COLLISION_MODES}, got {collision!r}")
-    if not (np.isfinite(margin) and margin >= 0.0):
-        raise ValueError(f"margin must be a finite distance >= 0 m, got {margin}")
+    if not (np.isfinite(margin) and 0.0 <= margin <= MAX_MARGIN):
+        raise ValueError(f"margin must be a distance in [0, {MAX_MARGIN:g}] m, got {margin}")
     if margin > 0.0 and collision != "certified":
         raise ValueError("a margin needs collision='certified' (the sampled check has no distance)")
 

@@ -14,6 +14,11 @@ Format ``armtable-instance/1`` (SI units: metres, radians)::
          "free_spin": false}              # z is the approach direction, into the face;
       ]                                   # free_spin (optional): any turn about z will do
     }
+
+Every number is checked before any work is sized from it: finite, and within sane magnitudes
+(:data:`MAX_LENGTH` for lengths and positions, :data:`MAX_ANGLE` for angles and joint limits,
+:data:`SPEED_RANGE` for speeds), so a damaged file is a one-line :class:`InputError`, never a
+huge array or an overflow.
 """
 
 from __future__ import annotations
@@ -34,6 +39,9 @@ from armtable.planners.fileio import InputError, read_json, write_json
 __all__ = [
     "FACES",
     "INSTANCE_FORMAT",
+    "MAX_ANGLE",
+    "MAX_LENGTH",
+    "SPEED_RANGE",
     "Goal",
     "Instance",
     "cell_from_dict",
@@ -45,6 +53,14 @@ __all__ = [
 INSTANCE_FORMAT = "armtable-instance/1"
 #: Workpiece faces a goal can lie on (the bottom face rests on the table).
 FACES: tuple[str, ...] = ("top", "+x", "-x", "+y", "-y")
+#: Largest length or coordinate an instance may hold (m): a robot cell is metres, not kilometres.
+MAX_LENGTH = 100.0
+#: Largest angle or joint limit (rad): two turns either way.
+MAX_ANGLE = 4.0 * math.pi
+#: Joint and table speeds (rad/s) an instance may hold.
+SPEED_RANGE = (1e-3, 1e3)
+#: Largest entry of a rotation matrix (a little above 1 for rounding).
+_MAX_ROTATION_ENTRY = 1.0 + 1e-6
 
 
 @dataclass(frozen=True)
@@ -170,6 +186,19 @@ def cell_to_dict(cell: Cell) -> dict[str, Any]:
     }
 
 
+def _short(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for one-line messages."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _has_bool(value: Any) -> bool:
+    """True if a (nested) list holds a JSON true/false (numpy would read it as 1/0)."""
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, list) and any(_has_bool(v) for v in value)
+
+
 class _Fields:
     """Typed access to a JSON object that raises InputError naming the field path."""
 
@@ -195,29 +224,46 @@ class _Fields:
     def string(self, key: str) -> str:
         value = self.raw(key)
         if not isinstance(value, str) or not value:
-            raise self.error(key, f"expected a non-empty string, got {value!r}")
+            raise self.error(key, f"expected a non-empty string, got {_short(value)}")
         return value
 
-    def number(self, key: str, *, positive: bool = False) -> float:
+    def number(self, key: str, *, positive: bool = False, bound: float = MAX_LENGTH,
+               low: float | None = None) -> float:  # fmt: skip
+        """A finite number with ``|x| <= bound`` (and ``x > 0`` if ``positive``, ``x >= low`` if given)."""
         value = self.raw(key)
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(key, f"expected a number, got {value!r}")
+            raise self.error(key, f"expected a number, got {_short(value)}")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise self.error(key, "number too large") from None
         if not math.isfinite(value):
             raise self.error(key, f"not finite ({value})")
+        if abs(value) > bound:
+            raise self.error(key, f"{value:g} is beyond the sane magnitude {bound:g}")
         if positive and value <= 0:
-            raise self.error(key, f"must be > 0, got {value}")
-        return float(value)
+            raise self.error(key, f"must be > 0, got {value:g}")
+        if low is not None and value < low:
+            raise self.error(key, f"must be >= {low:g}, got {value:g}")
+        return value
 
-    def array(self, key: str, shape: tuple[int, ...]) -> np.ndarray:
+    def array(self, key: str, shape: tuple[int, ...], *, bound: float = MAX_LENGTH) -> np.ndarray:
+        """Finite numbers of ``shape`` with every ``|x| <= bound``."""
         value = self.raw(key)
+        if _has_bool(value):
+            raise self.error(key, f"expected numbers of shape {shape}, got a true/false value")
         try:
             arr = np.array(value, dtype=float)
+        except OverflowError:
+            raise self.error(key, "number too large") from None
         except (TypeError, ValueError):
             raise self.error(key, f"expected numbers of shape {shape}") from None
         if arr.shape != shape:
             raise self.error(key, f"expected shape {shape}, got {arr.shape}")
         if not np.all(np.isfinite(arr)):
             raise self.error(key, "contains NaN or infinity")
+        if np.any(np.abs(arr) > bound):
+            raise self.error(key, f"{np.abs(arr).max():g} is beyond the sane magnitude {bound:g}")
         return arr
 
     def items(self, key: str) -> list[_Fields]:
@@ -250,16 +296,16 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
     o = a.sub("opw")
     opw = OPWParameters(
         *(o.number(k) for k in ("a1", "a2", "b", "c1", "c2", "c3", "c4")),
-        offsets=tuple(o.array("offsets", (6,))) if "offsets" in o.data else (0.0,) * 6,
+        offsets=tuple(o.array("offsets", (6,), bound=MAX_ANGLE)) if "offsets" in o.data else (0.0,) * 6,
     )
-    lower, upper = a.array("lower", (6,)), a.array("upper", (6,))
+    lower, upper = a.array("lower", (6,), bound=MAX_ANGLE), a.array("upper", (6,), bound=MAX_ANGLE)
     if np.any(lower >= upper):
         raise a.error("upper", "every upper joint limit must exceed the lower one")
-    speed = a.array("max_speed", (6,))
-    if np.any(speed <= 0):
-        raise a.error("max_speed", "joint speeds must be > 0")
+    speed = a.array("max_speed", (6,), bound=SPEED_RANGE[1])
+    if np.any(speed < SPEED_RANGE[0]):
+        raise a.error("max_speed", f"joint speeds must be >= {SPEED_RANGE[0]:g} rad/s")
     try:
-        base_rotation = check_rotation(a.array("base_rotation", (3, 3)))
+        base_rotation = check_rotation(a.array("base_rotation", (3, 3), bound=_MAX_ROTATION_ENTRY))
     except ValueError as e:
         raise a.error("base_rotation", str(e)) from None
     arm = ArmModel(
@@ -274,9 +320,9 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
         boxes=_parse_boxes(a, "boxes"),
     )
     table = TableModel(
-        lower=t.number("lower"),
-        upper=t.number("upper"),
-        max_speed=t.number("max_speed", positive=True),
+        lower=t.number("lower", bound=MAX_ANGLE),
+        upper=t.number("upper", bound=MAX_ANGLE),
+        max_speed=t.number("max_speed", bound=SPEED_RANGE[1], low=SPEED_RANGE[0]),
         top_height=t.number("top_height"),
         boxes=_parse_boxes(t, "boxes"),
         object_origin=tuple(t.array("object_origin", (3,))),
@@ -301,10 +347,12 @@ def _parse_instance(data: Any, source: str) -> Instance:
     f = _Fields(data, source, "")
     fmt = f.raw("format")
     if fmt != INSTANCE_FORMAT:
-        raise f.error("format", f"unknown format {fmt!r}, expected {INSTANCE_FORMAT!r}")
+        raise f.error("format", f"unknown format {_short(fmt)}, expected {INSTANCE_FORMAT!r}")
     name = f.string("name")
+    if len(name) > 200 or not name.isprintable():
+        raise f.error("name", f"expected at most 200 printable characters, got {_short(name)}")
     cell = _parse_cell(f, "cell")
-    home = f.array("home", (7,))
+    home = f.array("home", (7,), bound=MAX_ANGLE)
     lo, hi = cell.lower, cell.upper
     if np.any(home < lo - 1e-9) or np.any(home > hi + 1e-9):
         j = int(np.argmax((home < lo - 1e-9) | (home > hi + 1e-9)))
@@ -314,21 +362,21 @@ def _parse_instance(data: Any, source: str) -> Instance:
     for g in f.items("goals"):
         gid = g.string("id")
         if gid in seen:
-            raise g.error("id", f"duplicate goal id {gid!r}")
+            raise g.error("id", f"duplicate goal id {_short(gid)}")
         seen.add(gid)
         face = g.string("face")
         if face not in FACES:
-            raise g.error("face", f"unknown face {face!r}; known: {list(FACES)}")
+            raise g.error("face", f"unknown face {_short(face)}; known: {list(FACES)}")
         position = g.array("position", (3,))
         if _inside_box(position, workpiece):
             raise g.error("position", f"{position.tolist()} lies inside the workpiece box")
         try:
-            rotation = check_rotation(g.array("rotation", (3, 3)), tolerance=1e-6)
+            rotation = check_rotation(g.array("rotation", (3, 3), bound=_MAX_ROTATION_ENTRY), tolerance=1e-6)
         except ValueError as e:
             raise g.error("rotation", str(e)) from None
         free_spin = g.data.get("free_spin", False)
         if not isinstance(free_spin, bool):
-            raise g.error("free_spin", f"expected true or false, got {free_spin!r}")
+            raise g.error("free_spin", f"expected true or false, got {_short(free_spin)}")
         goals.append(Goal(gid, face, tuple(position), tuple(tuple(r) for r in rotation), free_spin))
     if not goals:
         raise f.error("goals", "no goals")

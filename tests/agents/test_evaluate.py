@@ -85,7 +85,7 @@ def test_evaluate_command_writes_the_csv_and_solutions(pointer_run, small_instan
         (["evaluate", "nearest_neighbour", "--instances", "obj1", "--placement", "fast", "--out", "x.csv"],
          r"--placement: unknown method 'fast'"),
         (["train", "--env", "table_angle", "--algo", "reinforce", "--timesteps", "10", "--out", "r"], r"--algo: "),
-        (["train", "--timesteps", "0", "--out", "r"], r"--timesteps: must be >= 1"),
+        (["train", "--timesteps", "0", "--out", "r"], r"<command line>: --timesteps: must be in \[1, "),
         (["train", "--timesteps", "5", "--resume", "none.zip", "--out", "r"], r"none.zip: --resume: no such"),
     ],
 )

@@ -141,9 +141,9 @@ def test_cli_handlers_raise_input_errors_and_the_cli_prints_one_line(tmp_path, t
     args = parser.parse_args(["experiments", "run", "nonexistent", "--out", str(tmp_path / "o")])
     with pytest.raises(InputError, match="SUITE"):
         args.func(args)
-    args = parser.parse_args(["experiments", "run", str(tiny_suite), "--out", str(tmp_path), "--time-limit", "0"])
-    with pytest.raises(InputError, match="--time-limit"):
-        args.func(args)
+    from armtable.cli import main
+
+    assert main(["experiments", "run", str(tiny_suite), "--out", str(tmp_path), "--time-limit", "0"]) == 2
     args = parser.parse_args(["experiments", "report", str(tmp_path / "empty")])
     with pytest.raises(InputError, match=r"results\.csv: no such file"):
         args.func(args)

@@ -104,3 +104,49 @@ def test_plans_are_verified_by_their_own_definition(inst, solved):
     verdict = verify_solution(inst, solved["dm"].to_dict())
     assert verdict.valid and len(verdict.clearances) == len(solved["dm"].path) - 1
     assert min(verdict.clearances) > 0.0
+
+
+@pytest.mark.parametrize("mode", ["certified", "sampled"])
+@pytest.mark.parametrize("value", [1e308, -1e308, 1e20])
+def test_a_huge_path_value_is_reported_not_sampled(inst, solved, mode, value):
+    """Issue 20's defect: a path value of 1e308 crashed ``verify`` (sampling a move it had already
+    found outside the joint limits). Now the row is reported and its moves are not checked."""
+    bad = copy.deepcopy(solved["gm"].to_dict())
+    bad["path"][3][2] = value
+    verdict = verify_solution(inst, bad, collision=mode)
+    assert not verdict.valid
+    assert any(e.startswith("path[3]: joint 2") and "outside its limits" in e for e in verdict.errors)
+    assert not any("move path[2]" in e or "move path[3]" in e for e in verdict.errors)
+    assert all(len(e) < 200 for e in verdict.errors)
+    if mode == "certified":
+        assert np.isnan(verdict.clearances[2]) and np.isnan(verdict.clearances[3])
+        assert np.isfinite(np.delete(verdict.clearances, [2, 3])).all()
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "expected"),
+    [
+        ("at_goal", "big", "at_goal"),  # 10**30 overflowed numpy's int conversion
+        ("at_goal", "float", "at_goal"),
+        ("order", "ints", "order"),
+        ("path", "bool", "path"),
+        ("path", "short_row", "path: row 2"),
+        ("working_time_s", "huge", "working_time_s"),
+    ],
+)
+def test_malformed_fields_are_named_in_the_verdict(inst, solved, field, value, expected):
+    bad = copy.deepcopy(solved["gm"].to_dict())
+    if value == "big":
+        bad["at_goal"][1] = 10**30
+    elif value == "float":
+        bad["at_goal"][1] = float(bad["at_goal"][1])
+    elif value == "ints":
+        bad["order"] = list(range(len(bad["order"])))
+    elif value == "bool":
+        bad["path"][1][1] = True
+    elif value == "short_row":
+        bad["path"][2] = bad["path"][2][:6]
+    else:
+        bad["working_time_s"] = 10**400
+    verdict = verify_solution(inst, bad)
+    assert not verdict.valid and any(e.startswith(expected) for e in verdict.errors), verdict.errors

@@ -57,7 +57,7 @@ def _mutations():
         ("bad face", set_(["goals", 0, "face"], "bottom"), "goals[0].face", "unknown face"),
         ("home outside limits", set_(["home", 2], 3.0), "home", "outside"),
         ("wrong shape", set_(["home"], [0.0, 1.0]), "home", "shape"),
-        ("negative speed", set_(["cell", "table", "max_speed"], -1.0), "cell.table.max_speed", "> 0"),
+        ("negative speed", set_(["cell", "table", "max_speed"], -1.0), "cell.table.max_speed", "must be >= 0.001"),
         ("string number", set_(["cell", "arm", "tool_length"], "0.1"), "cell.arm.tool_length", "number"),
     ]
 
