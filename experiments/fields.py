@@ -11,8 +11,14 @@ from collections.abc import Sequence
 from typing import Any
 
 from armtable.planners.fileio import InputError
+from armtable.planners.fileio import short_repr as _short
 
-__all__ = ["Fields"]
+__all__ = ["MAX_INTEGER", "MAX_NUMBER", "Fields"]
+
+#: Largest number a suite field may hold (s, rad, m: beyond it a value is damage, not a setting).
+MAX_NUMBER = 1e9
+#: Largest integer a suite field may hold (counts such as max_orders; seeds have their own bound).
+MAX_INTEGER = 10**9
 
 
 class Fields:
@@ -41,44 +47,57 @@ class Fields:
         if value is None:
             raise self.error(key, "missing")
         if not isinstance(value, str) or not value.strip():
-            raise self.error(key, f"expected a non-empty string, got {value!r}")
+            raise self.error(key, f"expected a non-empty string, got {_short(value)}")
         return value
 
     def boolean(self, key: str, default: bool) -> bool:
         value = self.data.get(key, default)
         if not isinstance(value, bool):
-            raise self.error(key, f"expected true or false, got {value!r}")
+            raise self.error(key, f"expected true or false, got {_short(value)}")
         return value
 
-    def number(self, key: str, default: float | None) -> float | None:
-        """A finite number > 0, or ``default`` when absent."""
+    def number(self, key: str, default: float | None, *, maximum: float = MAX_NUMBER) -> float | None:
+        """A finite number in ``(0, maximum]``, or ``default`` when absent."""
         value = self.data.get(key, default)
         if value is None:
             return None
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise self.error(key, f"expected a number, got {value!r}")
+        value = self._finite(key, value)
         if value <= 0:
-            raise self.error(key, f"must be > 0, got {value}")
-        return float(value)
+            raise self.error(key, f"must be > 0, got {value:g}")
+        if value > maximum:
+            raise self.error(key, f"must be <= {maximum:g}, got {value:g}")
+        return value
 
-    def real(self, key: str) -> float:
-        """A finite number (its range is the caller's to check)."""
-        value = self.data.get(key)
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise self.error(key, f"expected a number, got {value!r}")
-        return float(value)
+    def real(self, key: str, *, bound: float = MAX_NUMBER) -> float:
+        """A finite number with ``|x| <= bound`` (its finer range is the caller's to check)."""
+        value = self._finite(key, self.data.get(key))
+        if abs(value) > bound:
+            raise self.error(key, f"{value:g} is beyond the sane magnitude {bound:g}")
+        return value
 
-    def integer(self, key: str, default: int | None, *, minimum: int = 0) -> int | None:
+    def _finite(self, key: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(key, f"expected a number, got {_short(value)}")
+        try:
+            value = float(value)
+        except OverflowError:
+            raise self.error(key, "number too large") from None
+        if not math.isfinite(value):
+            raise self.error(key, f"expected a finite number, got {value}")
+        return value
+
+    def integer(self, key: str, default: int | None, *, minimum: int = 0, maximum: int = MAX_INTEGER) -> int | None:
         value = self.data.get(key, default)
         if value is None:
             return None
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.error(key, f"expected an integer, got {value!r}")
-        if value < minimum:
-            raise self.error(key, f"must be >= {minimum}, got {value}")
+            raise self.error(key, f"expected an integer, got {_short(value)}")
+        if not minimum <= value <= maximum:
+            raise self.error(key, f"must be in [{minimum}, {maximum}], got {_short(value)}")
         return value
 
-    def integers(self, key: str, default: Sequence[int] | None = None, *, minimum: int = 0) -> tuple[int, ...]:
+    def integers(self, key: str, default: Sequence[int] | None = None, *, minimum: int = 0,
+                 maximum: int = MAX_INTEGER) -> tuple[int, ...]:  # fmt: skip
         """An integer or a non-empty list of distinct integers, as a tuple."""
         value = self.data.get(key, default)
         if value is None:
@@ -88,9 +107,9 @@ class Fields:
             raise self.error(key, "empty list")
         for v in values:
             if isinstance(v, bool) or not isinstance(v, int):
-                raise self.error(key, f"expected integers, got {v!r}")
-            if v < minimum:
-                raise self.error(key, f"must be >= {minimum}, got {v}")
+                raise self.error(key, f"expected integers, got {_short(v)}")
+            if not minimum <= v <= maximum:
+                raise self.error(key, f"must be in [{minimum}, {maximum}], got {_short(v)}")
         if len(set(values)) != len(values):
             raise self.error(key, f"repeated values in {list(values)}")
         return tuple(values)

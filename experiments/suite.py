@@ -44,6 +44,7 @@ from typing import Any
 
 from armtable.experiments.fields import Fields
 from armtable.planners.fileio import InputError
+from armtable.planners.problem.generator import MAX_GOALS, MAX_SEED
 
 __all__ = ["BUILTIN_SUITES", "InstanceRef", "MethodSpec", "Suite", "load_suite", "parse_suite"]
 
@@ -184,7 +185,7 @@ def parse_suite(data: Any, source: str, *, default_name: str = "suite") -> Suite
         source=source,
         instances=tuple(instances),
         methods=tuple(methods),
-        seeds=f.integers("seeds", [0]),
+        seeds=f.integers("seeds", [0], maximum=MAX_SEED),
         description=str(f.get("description", "") or "").strip(),
     )
 
@@ -210,8 +211,8 @@ def _parse_instance(item: Any, source: str, where: str, base: Path) -> list[Inst
         r = Fields(item["random"], source, f"{where}.random", _RANDOM)
         spin = r.boolean("random_spin", False)
         refs = []
-        for n in r.integers("goals", minimum=1):
-            for seed in r.integers("seeds", minimum=0):
+        for n in r.integers("goals", minimum=1, maximum=MAX_GOALS):
+            for seed in r.integers("seeds", minimum=0, maximum=MAX_SEED):
                 name = f"random_n{n}_s{seed}" + ("_spin" if spin else "")
                 refs.append(InstanceRef("random", name, n, seed=seed, random_spin=spin))
         return refs
@@ -252,7 +253,7 @@ def _parse_agent(a: Fields) -> MethodSpec:
         if options["decode"] not in DECODES:
             raise a.error("decode", f"must be {' or '.join(DECODES)}, got {options['decode']!r}")
     if "samples" in a.data:
-        options["samples"] = a.integer("samples", None, minimum=1)
+        options["samples"] = a.integer("samples", None, minimum=1, maximum=10_000)
     if "improve" in a.data:
         options["improve"] = a.string("improve")
         if options["improve"] not in IMPROVEMENTS:

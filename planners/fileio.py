@@ -14,7 +14,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "check_output_dir", "check_output_file", "read_json", "write_atomic", "write_json"]
+__all__ = ["InputError", "check_output_dir", "check_output_file", "read_json", "short_repr", "write_atomic",
+           "write_json"]  # fmt: skip
 
 
 class InputError(ValueError):
@@ -24,6 +25,12 @@ class InputError(ValueError):
         self.source, self.field, self.reason = str(source), field, reason
         where = f"{self.source}: {field}" if field else self.source
         super().__init__(f"{where}: {reason}".replace("\n", " "))
+
+
+def short_repr(value: Any, limit: int = 40) -> str:
+    """``repr(value)`` cut to ``limit`` characters: a damaged value quoted in a one-line message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _check_parents(path: Path, field: str) -> None:

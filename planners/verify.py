@@ -27,6 +27,7 @@ import numpy as np
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.fileio import short_repr as _short
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import move_cost
 from armtable.planners.solution import SOLUTION_FORMAT
@@ -58,12 +59,6 @@ class Verdict:
 
 #: Joint values outside their limits listed one by one before the rest are counted.
 _MAX_LISTED = 20
-
-
-def _short(value: Any, limit: int = 40) -> str:
-    """``repr(value)`` cut to ``limit`` characters, for one-line messages."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _number(value: Any) -> float | None:

@@ -50,6 +50,8 @@ def verify_move(checker: FCLChecker, q_a: ArrayLike, q_b: ArrayLike, *, margin: 
     cell, boxes = checker.cell, checker.boxes
     tool = np.array([ARM_LINKS[k] in TOOL_LINKS for k in boxes.arm_link_index], dtype=bool)
     need = np.where(tool, 0.0, margin)[:, None] + VERIFY_TOL  # (Ba, 1): clearance each arm box must keep
+    if not (len(boxes.arm_names) and len(boxes.table_names)):
+        return MoveCheck(True, np.inf, 0)  # no arm or no table geometry: nothing can collide
     arm, table = motion_bound(cell, q_a[None], q_b[None], boxes)
     speed = np.maximum(arm[0][:, None] + table[0][None, :], 1e-12)  # (Ba, Bt) m per unit s
     clearance, evaluations = np.inf, 0

@@ -11,10 +11,9 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["MAX_SEED", "MAX_TIME_LIMIT", "integer", "real"]
+from armtable.planners.problem.generator import MAX_GOALS, MAX_SEED
 
-#: Largest seed: numpy's generators take any non-negative integer; LKH takes 32 bits.
-MAX_SEED = 2**31 - 1
+__all__ = ["MAX_GOALS", "MAX_SEED", "MAX_TIME_LIMIT", "integer", "real"]
 #: Largest calculation-time limit (s): about 30 years; above that, no limit is meant, and the
 #: value must still be a finite number in the JSON settings.
 MAX_TIME_LIMIT = 1e9

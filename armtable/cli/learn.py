@@ -7,8 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from armtable.cli.args import MAX_SEED, integer
-from armtable.cli.plan import MAX_GOALS
+from armtable.cli.args import MAX_GOALS, MAX_SEED, integer
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
 
 __all__ = ["register"]

@@ -13,15 +13,12 @@ import sys
 import time
 from pathlib import Path
 
-from armtable.cli.args import MAX_SEED, MAX_TIME_LIMIT, integer, real
+from armtable.cli.args import MAX_GOALS, MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.cell.moves import MAX_MARGIN
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
 from armtable.planners.problem.generator import resolve_instance
 
-__all__ = ["MAX_GOALS", "register", "stderr_progress"]
-
-#: Most goals ``generate random`` makes in one object (the paper's largest has 75).
-MAX_GOALS = 1000
+__all__ = ["register", "stderr_progress"]
 
 
 def stderr_progress(message: str) -> None:
@@ -64,7 +61,10 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         seed = args.seed + k
         name = args.name or f"random_n{n}_s{seed}"
         rng = np.random.default_rng(seed)
-        instance = random_instance(n, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
+        try:
+            instance = random_instance(n, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
+        except ValueError as exc:  # goals the arm cannot reach on a face
+            raise InputError("<command line>", "--goals", str(exc)) from None
         path = save_instance(instance, out / f"{name}.json" if out.is_dir() or not out.suffix else out)
         print(f"{path}  N={instance.n_goals}", file=sys.stderr)
     return 0

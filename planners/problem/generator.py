@@ -21,9 +21,11 @@ from armtable.planners.cell.kinematics import inverse_kinematics
 from armtable.planners.cell.model import HOME_TCP_POSITION, TOOL_DOWN, Cell, default_cell
 from armtable.planners.cell.transforms import invert_transform, rot_z, transform
 from armtable.planners.problem.candidates import goal_candidates, table_angles
-from armtable.planners.problem.instance import FACES, Goal, Instance, load_instance
+from armtable.planners.problem.instance import FACES, MAX_GOALS, Goal, Instance, load_instance
 
 __all__ = [
+    "MAX_GOALS",
+    "MAX_SEED",
     "PAPER_OBJECTS",
     "face_goal_rotation",
     "home_configuration",
@@ -31,6 +33,9 @@ __all__ = [
     "random_instance",
     "resolve_instance",
 ]
+
+#: Largest seed the commands and suites take (numpy takes more; LKH takes 32-bit seeds).
+MAX_SEED = 2**31 - 1
 
 #: The paper's objects: name -> (number of goals, seed). Fixed seeds make them the same everywhere.
 PAPER_OBJECTS: dict[str, tuple[int, int]] = {
@@ -124,8 +129,8 @@ def random_instance(
     ``max_draws`` batches per face, else ``ValueError``). With ``free_spin`` every goal is
     marked free to turn about its approach axis.
     """
-    if n_goals < 1:
-        raise ValueError(f"n_goals must be >= 1, got {n_goals}")
+    if not 1 <= n_goals <= MAX_GOALS:
+        raise ValueError(f"n_goals must be in [1, {MAX_GOALS}], got {n_goals}")
     cell = cell or default_cell()
     workpiece = cell.workpiece_box()
     half = 0.5 * np.asarray(workpiece.size)

@@ -32,14 +32,26 @@ from typing import Any
 import numpy as np
 
 from armtable.planners.cell.kinematics import object_from_tcp
-from armtable.planners.cell.model import ArmModel, Box, Cell, OPWParameters, TableModel, arm_preset, default_cell
+from armtable.planners.cell.model import (
+    ARM_LINKS,
+    TABLE_LINKS,
+    ArmModel,
+    Box,
+    Cell,
+    OPWParameters,
+    TableModel,
+    arm_preset,
+    default_cell,
+)
 from armtable.planners.cell.transforms import check_rotation, transform
 from armtable.planners.fileio import InputError, read_json, write_json
+from armtable.planners.fileio import short_repr as _short
 
 __all__ = [
     "FACES",
     "INSTANCE_FORMAT",
     "MAX_ANGLE",
+    "MAX_GOALS",
     "MAX_LENGTH",
     "SPEED_RANGE",
     "Goal",
@@ -53,6 +65,8 @@ __all__ = [
 INSTANCE_FORMAT = "armtable-instance/1"
 #: Workpiece faces a goal can lie on (the bottom face rests on the table).
 FACES: tuple[str, ...] = ("top", "+x", "-x", "+y", "-y")
+#: Most goals an instance may hold.
+MAX_GOALS = 1000
 #: Largest length or coordinate an instance may hold (m): a robot cell is metres, not kilometres.
 MAX_LENGTH = 100.0
 #: Largest angle or joint limit (rad): two turns either way.
@@ -186,12 +200,6 @@ def cell_to_dict(cell: Cell) -> dict[str, Any]:
     }
 
 
-def _short(value: Any, limit: int = 40) -> str:
-    """``repr(value)`` cut to ``limit`` characters, for one-line messages."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _has_bool(value: Any) -> bool:
     """True if a (nested) list holds a JSON true/false (numpy would read it as 1/0)."""
     if isinstance(value, bool):
@@ -273,13 +281,16 @@ class _Fields:
         return [_Fields(v, self.source, f"{self._name(key)}[{i}]") for i, v in enumerate(value)]
 
 
-def _parse_boxes(f: _Fields, key: str) -> tuple[Box, ...]:
+def _parse_boxes(f: _Fields, key: str, links: tuple[str, ...]) -> tuple[Box, ...]:
     boxes = []
     for b in f.items(key):
         size = b.array("size", (3,))
         if np.any(size <= 0):
             raise b.error("size", "edge lengths must be > 0")
-        boxes.append(Box(b.string("name"), b.string("link"), tuple(b.array("center", (3,))), tuple(size)))
+        link = b.string("link")
+        if link not in links:
+            raise b.error("link", f"unknown link {_short(link)}; known: {', '.join(links)}")
+        boxes.append(Box(b.string("name"), link, tuple(b.array("center", (3,))), tuple(size)))
     return tuple(boxes)
 
 
@@ -317,14 +328,16 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
         base_position=tuple(a.array("base_position", (3,))),
         base_rotation=tuple(tuple(r) for r in base_rotation),
         tool_length=a.number("tool_length", positive=True),
-        boxes=_parse_boxes(a, "boxes"),
+        boxes=_parse_boxes(a, "boxes", ARM_LINKS),
     )
+    if not arm.boxes:
+        raise a.error("boxes", "needs at least one box (the arm's collision geometry)")
     table = TableModel(
         lower=t.number("lower", bound=MAX_ANGLE),
         upper=t.number("upper", bound=MAX_ANGLE),
         max_speed=t.number("max_speed", bound=SPEED_RANGE[1], low=SPEED_RANGE[0]),
         top_height=t.number("top_height"),
-        boxes=_parse_boxes(t, "boxes"),
+        boxes=_parse_boxes(t, "boxes", TABLE_LINKS),
         object_origin=tuple(t.array("object_origin", (3,))),
     )
     if table.lower >= table.upper:
@@ -380,4 +393,6 @@ def _parse_instance(data: Any, source: str) -> Instance:
         goals.append(Goal(gid, face, tuple(position), tuple(tuple(r) for r in rotation), free_spin))
     if not goals:
         raise f.error("goals", "no goals")
+    if len(goals) > MAX_GOALS:
+        raise f.error("goals", f"{len(goals)} goals; at most {MAX_GOALS}")
     return Instance(name=name, cell=cell, home=tuple(home), goals=tuple(goals))

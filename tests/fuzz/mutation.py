@@ -71,7 +71,7 @@ def mutated(draw: st.DrawFn, document: Any, max_edits: int = 3) -> Any:
             ops += ["delete_key", "add_key"] if value else ["add_key"]
         op = draw(st.sampled_from(ops))
         if op == "replace":
-            new: Any = draw(hostile_value())
+            new: Any = copy.deepcopy(draw(hostile_value()))  # HOSTILE_VALUES holds lists: never share them
         elif op == "scale":
             factor = draw(st.sampled_from([-1.0, 0.0, 1.001, 1.1, 2.0, 10.0, 1e3, 1e9]))
             try:
@@ -93,7 +93,7 @@ def mutated(draw: st.DrawFn, document: Any, max_edits: int = 3) -> Any:
             key = draw(st.sampled_from(sorted(value)))
             new = {k: v for k, v in value.items() if k != key}
         else:
-            new = {**value, draw(st.text(max_size=6)): draw(hostile_value())}
+            new = {**value, draw(st.text(max_size=6)): copy.deepcopy(draw(hostile_value()))}
         if not path:
             doc = new
         else:
