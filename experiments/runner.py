@@ -133,12 +133,12 @@ class Runner:
                 raise
             failed = sum(1 for r in self._rows(records) if not r.valid)
             progress.close(f"{planned} runs done ({failed} failed) -> {store.results_csv}")
+            if self.options.report:  # under the lock: a later runner's report is never overwritten by this one
+                from armtable.experiments.report import build_report
+
+                build_report(store.root)
         finally:
             store.unlock()
-        if self.options.report:
-            from armtable.experiments.report import build_report
-
-            build_report(store.root)
         return store.results_csv
 
     def _execute(self, todo: list[RunSpec], records: dict[str, RunRecord], progress: Progress) -> None:

@@ -6,7 +6,8 @@ Layout of ``DIR``::
     solutions/<run_id>.json   the solution of a run with one (format armtable-solution/1)
     instances/<name>.json     every instance solved (format armtable-instance/1), for `armtable verify`
     results.csv               rebuilt from the records after every finished run
-    .lock                     held while a runner works in DIR
+    report.md, *.png          the report, rebuilt at the end of a run (and by `experiments report`)
+    .lock                     held while a runner (or `experiments report`) works in DIR
 
 A run is stored solution first, record last, each file atomically; so a record on disk means
 the run is complete, and a kill at any moment loses only runs still in progress. A record that
@@ -38,22 +39,32 @@ class RunStore:
         self._lock_file = None
 
     # ------------------------------------------------------------------ lock
-    def lock(self) -> None:
-        """Take the folder's lock; another runner working in it is an :class:`InputError`."""
+    def lock(self, *, create: bool = True, field: str = "--out") -> None:
+        """Take the folder's lock; another runner (or ``experiments report``) working in it is an :class:`InputError`.
+
+        ``create`` makes the folder first (a runner); without it the folder must exist. ``field``
+        names the folder's argument in the error. The lock is
+        an ``flock`` on ``.lock``: the kernel frees it when the holder dies, SIGKILL included. Under
+        the lock, the temp files of writes that a kill cut short are removed (every writer of the
+        folder holds the lock, so none of them is in use).
+        """
         if self.root.exists() and not self.root.is_dir():
-            raise InputError(self.root, "--out", "exists and is not a folder")
-        self.runs.mkdir(parents=True, exist_ok=True)
+            raise InputError(self.root, field, "exists and is not a folder")
+        if create:
+            self.runs.mkdir(parents=True, exist_ok=True)
         f = (self.root / ".lock").open("a")
         try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             f.close()
-            raise InputError(self.root, "--out", "another `experiments run` is working in this folder") from None
+            raise InputError(self.root, field, "another `experiments run` is working in this folder") from None
         self._lock_file = f
-        for tmp in [*self.runs.glob(".*.tmp"), *(self.root / "solutions").glob(".*.tmp")]:
-            tmp.unlink(missing_ok=True)  # left by a killed run; safe to remove under the lock
+        for folder in (self.root, self.runs, self.root / "solutions", self.root / "instances"):
+            for tmp in folder.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)  # left by a killed writer: write_atomic's ".<name>.<random>.tmp"
 
     def unlock(self) -> None:
+        """Release the lock taken by :meth:`lock` (nothing if not held)."""
         if self._lock_file is not None:
             fcntl.flock(self._lock_file, fcntl.LOCK_UN)
             self._lock_file.close()

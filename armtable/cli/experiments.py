@@ -8,7 +8,9 @@
 ``SUITE`` is a built-in suite name (``paper``, ``learning``) or a suite YAML file. Handlers
 raise :class:`armtable.planners.fileio.InputError` for bad input (the caller prints one line, exits 2)
 and let ``KeyboardInterrupt`` through after keeping every finished run. ``run`` returns 0 when
-every run gave a valid solution and 1 when some failed (their errors are in results.csv).
+every run gave a valid solution and 1 when some failed (their errors are in results.csv). Both
+hold the folder's lock while they write: a second ``run`` or a ``report`` of a folder that a
+runner is working in is refused (exit 2; the runner writes the report when it ends).
 
 Wire it into a parser with :func:`register`; ``armtable experiments ...`` is the command.
 """
@@ -52,8 +54,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from armtable.experiments.report import build_report
+    from armtable.experiments.store import RunStore
 
-    print(build_report(args.dir), file=sys.stderr)
+    store = RunStore(args.dir)
+    if store.root.is_dir():  # a runner working there writes the report itself when it ends
+        store.lock(create=False, field="DIR")
+    try:
+        print(build_report(args.dir), file=sys.stderr)
+    finally:
+        store.unlock()
     return 0
 
 
