@@ -29,6 +29,7 @@ from armtable.agents.baselines import BASELINES
 from armtable.agents.batch import collate
 from armtable.agents.features import instance_tensors
 from armtable.agents.planner import DECODES, Plan, Planner, check_decode
+from armtable.planners.fileio import InputError
 from armtable.planners.problem.instance import Instance
 
 __all__ = ["REPOSITORY_ROOT", "PPOOrderingAgent", "PPOTableAngleAgent", "PointerAgent", "load_agent", "resolve_planner"]
@@ -143,13 +144,14 @@ class PPOTableAngleAgent(_PPOAgent):
 
 
 def _ppo_agent(path: Path) -> _PPOAgent:
-    from sb3_contrib import MaskablePPO
+    """The agent of a MaskablePPO zip; an :class:`InputError` naming the file if it is not one of an armtable env."""
+    from armtable.agents.ppo import load_model
 
-    try:
-        model = MaskablePPO.load(path, device="cpu")
-    except Exception as exc:  # zip, pickle and shape errors of SB3
-        raise ValueError(f"{path}: not a MaskablePPO checkpoint ({type(exc).__name__}: {exc})") from None
-    cls = PPOTableAngleAgent if "next_goal" in model.observation_space.spaces else PPOOrderingAgent
+    model = load_model(path)
+    spaces = getattr(model.observation_space, "spaces", {})
+    if "goal_valid" not in spaces:
+        raise InputError(path, "observation_space", "not an armtable env's (no goal_valid entry)")
+    cls = PPOTableAngleAgent if "next_goal" in spaces else PPOOrderingAgent
     return cls(path, model)
 
 
@@ -177,7 +179,9 @@ def resolve_planner(spec: str) -> Planner:
 def load_agent(path: str | Path) -> Planner:
     """The agent of a run directory (its ``best.pt`` or ``best_model.zip``) or of a checkpoint file.
 
-    ``ValueError`` naming the path if it holds no agent.
+    ``ValueError`` naming the path if it holds no agent; an
+    :class:`~armtable.planners.fileio.InputError` (a ``ValueError``) naming the file, the field and
+    the reason if a checkpoint file is damaged or foreign.
     """
     path = Path(path)
     if path.is_dir():

@@ -5,24 +5,29 @@ Training objects come from a pool (:class:`armtable.envs.generator.RandomInstanc
 seeds of the held-out test objects. ``max_goals`` fixes the padded observation size, so a
 policy trained on small objects runs on objects up to that size (75: the paper's largest).
 
-A run directory holds ``config.json``, ``checkpoints/ppo_<steps>_steps.zip`` (SB3's
-``CheckpointCallback``), ``best_model.zip`` (sb3-contrib's ``MaskableEvalCallback``: the best
+A run directory holds ``config.json``, ``checkpoints/ppo_<steps>_steps.zip`` (every
+``checkpoint_freq`` steps), ``best_model.zip`` (sb3-contrib's ``MaskableEvalCallback``: the best
 mean evaluation return; what evaluation loads), ``final.zip``, ``summary.json`` and TensorBoard
 logs under ``tb/``. ``resume`` continues from any of these zips, counting its steps. Ctrl-C stops
-after saving ``interrupted.zip``.
+after saving ``interrupted.zip``. Every zip is written atomically (:func:`save_model`), so a
+kill at any moment leaves only complete checkpoints; :func:`load_model` refuses a damaged or
+foreign file with an :class:`~armtable.planners.fileio.InputError` naming it.
 """
 
 from __future__ import annotations
 
+import io
+import pickle
 import sys
 import time
+import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from armtable.planners.fileio import write_json
+from armtable.planners.fileio import InputError, exception_reason, write_atomic, write_json
 
-__all__ = ["ENV_NAMES", "PPOConfig", "make_env", "train_ppo"]
+__all__ = ["ENV_NAMES", "PPOConfig", "load_model", "make_env", "save_model", "train_ppo"]
 
 #: ``--env`` names of ``armtable train`` and their Gymnasium ids.
 ENV_NAMES: dict[str, str] = {"goal_ordering": "armtable/GoalOrdering-v0", "table_angle": "armtable/TableAngle-v0"}
@@ -53,6 +58,15 @@ class PPOConfig:
             raise ValueError(f"env must be one of {list(ENV_NAMES)}, got {self.env!r}")
         if not 1 <= self.n_goals[0] <= self.n_goals[1] <= self.max_goals:
             raise ValueError(f"n_goals must be a range (low, high), 1 <= low <= high <= max_goals, got {self.n_goals}")
+        counts = ("timesteps", "max_goals", "pool_size", "eval_pool_size", "n_steps", "batch_size", "n_epochs",
+                  "eval_freq", "checkpoint_freq")  # fmt: skip
+        for name in counts:
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if not self.learning_rate > 0:
+            raise ValueError(f"learning_rate must be > 0, got {self.learning_rate}")
+        if not 0 <= self.gamma <= 1:
+            raise ValueError(f"gamma must be in [0, 1], got {self.gamma}")
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -74,33 +88,31 @@ def make_env(config: PPOConfig, pool_seed: int, pool_size: int) -> Any:
 
 
 def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True) -> dict:
-    """Train (or resume) MaskablePPO in ``out`` (see the module docstring); returns the run summary."""
+    """Train (or resume) MaskablePPO in ``out`` (see the module docstring); returns the run summary.
+
+    A ``resume`` file that is not a checkpoint of this env is an :class:`InputError`, raised
+    before anything is written to ``out``.
+    """
     from sb3_contrib import MaskablePPO
-    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_json(out / "config.json", {"algo": "ppo", **config.to_dict()})
     train_env = DummyVecEnv([lambda: make_env(config, config.pool_seed, config.pool_size)])
     eval_env = DummyVecEnv([lambda: make_env(config, config.pool_seed + 1, config.eval_pool_size)])
     train_env.seed(config.seed)
     eval_env.seed(config.seed + 1)
     tb = _tensorboard(out)
     if resume is not None:
-        model = MaskablePPO.load(resume, env=train_env, device="cpu", tensorboard_log=tb)
+        model = load_model(resume, env=train_env, tensorboard_log=tb)
     else:
         model = MaskablePPO(
             "MultiInputPolicy", train_env, n_steps=config.n_steps, batch_size=config.batch_size,
             n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma, seed=config.seed,
             tensorboard_log=tb, device="cpu", verbose=0,
         )  # fmt: skip
-    callbacks = CallbackList([
-        CheckpointCallback(config.checkpoint_freq, str(out / "checkpoints"), name_prefix="ppo"),
-        MaskableEvalCallback(eval_env, n_eval_episodes=config.eval_pool_size, eval_freq=config.eval_freq,
-                             best_model_save_path=str(out), deterministic=True, verbose=0),
-    ])  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "config.json", {"algo": "ppo", **config.to_dict()})
+    callbacks = _callbacks(config, out, eval_env)
     remaining = max(0, config.timesteps - model.num_timesteps)
     started = time.perf_counter()
     interrupted = False
@@ -111,22 +123,84 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
         interrupted = True
         print("interrupted: saving interrupted.zip; best_model.zip keeps the best policy", file=sys.stderr)
     wall = time.perf_counter() - started
-    _save(model, out / ("interrupted.zip" if interrupted else "final.zip"))
+    save_model(model, out / ("interrupted.zip" if interrupted else "final.zip"))
     if not (out / "best_model.zip").exists():
-        _save(model, out / "best_model.zip")
+        save_model(model, out / "best_model.zip")
     summary = {"algo": "ppo", "env": config.env, "timesteps": int(model.num_timesteps), "wall_s": wall,
                "interrupted": interrupted, "policy": str(out / "best_model.zip")}  # fmt: skip
     write_json(out / "summary.json", summary)
     return summary
 
 
-def _save(model: Any, path: Path) -> None:
-    """``model.save`` to a temp file beside ``path``, then rename: no half-written zip."""
-    import os
+def save_model(model: Any, path: str | Path) -> Path:
+    """``model.save`` into memory, then :func:`~armtable.planners.fileio.write_atomic` to ``path``.
 
-    tmp = path.with_name(f".{path.stem}.tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    SB3's own ``save(path)`` writes the zip in place: a kill while it writes leaves a half zip
+    under the final name. Here the file appears complete or not at all.
+    """
+    buffer = io.BytesIO()
+    model.save(buffer)
+    return write_atomic(path, buffer.getvalue())
+
+
+def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
+    """Checkpoints every ``checkpoint_freq`` steps and the best model of each evaluation, all written atomically.
+
+    The checkpoint names are SB3's ``CheckpointCallback``'s (``ppo_<steps>_steps.zip``) and the
+    evaluation is sb3-contrib's ``MaskableEvalCallback``; both would ``model.save(path)`` in place.
+    """
+    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+
+    class Checkpoints(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.n_calls % config.checkpoint_freq == 0:
+                save_model(self.model, out / "checkpoints" / f"ppo_{self.num_timesteps}_steps.zip")
+            return True
+
+    class SaveBest(BaseCallback):  # called by the evaluation on a new best mean return
+        def _on_step(self) -> bool:
+            save_model(self.model, out / "best_model.zip")
+            return True
+
+    evaluation = MaskableEvalCallback(eval_env, n_eval_episodes=config.eval_pool_size, eval_freq=config.eval_freq,
+                                      callback_on_new_best=SaveBest(), deterministic=True, verbose=0)  # fmt: skip
+    return CallbackList([Checkpoints(), evaluation])
+
+
+#: What reading a damaged or foreign zip can raise in SB3's loader (zip, JSON, pickle and torch errors).
+_LOAD_ERRORS = (OSError, EOFError, ValueError, KeyError, TypeError, AttributeError, IndexError, RuntimeError,
+                ImportError, zipfile.BadZipFile, pickle.UnpicklingError)  # fmt: skip
+
+
+def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str | None = None) -> Any:
+    """``MaskablePPO.load(path)`` on the CPU; a file that is not a complete MaskablePPO zip is an :class:`InputError`.
+
+    ``env`` (to resume training) must have the observation and action spaces the model was
+    trained with; a mismatch is an :class:`InputError` too.
+    """
+    from sb3_contrib import MaskablePPO
+
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(path, "checkpoint", "is a directory, expected a .zip of `armtable train --algo ppo`")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            damaged = archive.testzip()
+    except (OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise InputError(path, "checkpoint", f"not a zip archive: truncated, or not a MaskablePPO checkpoint "
+                                             f"({exception_reason(exc)})") from None  # fmt: skip
+    for entry in ("data", "policy.pth"):
+        if entry not in names:
+            raise InputError(path, entry, "missing from the zip: not a MaskablePPO checkpoint")
+    if damaged is not None:
+        raise InputError(path, damaged, "damaged zip entry (CRC check failed)")
+    try:
+        return MaskablePPO.load(path, env=env, device="cpu", tensorboard_log=tensorboard_log)
+    except _LOAD_ERRORS as exc:
+        field = "observation_space" if "spaces do not match" in str(exc) else "data"
+        raise InputError(path, field, f"not a MaskablePPO checkpoint of this env ({exception_reason(exc)})") from None
 
 
 def _tensorboard(out: Path) -> str | None:

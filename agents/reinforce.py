@@ -27,6 +27,7 @@ from __future__ import annotations
 import copy
 import math
 import pickle
+import struct
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -42,7 +43,7 @@ from armtable.agents.batch import collate
 from armtable.agents.features import InstanceTensors, instance_tensors
 from armtable.envs.generator import RandomInstanceGenerator
 from armtable.planners.bound import tour_length
-from armtable.planners.fileio import write_atomic, write_json
+from armtable.planners.fileio import InputError, exception_reason, write_atomic, write_json
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -98,6 +99,16 @@ class ReinforceConfig:
             raise ValueError(f"keep_checkpoints must be >= 1, got {self.keep_checkpoints}")
         if not 1 <= self.n_goals[0] <= self.n_goals[1]:
             raise ValueError(f"n_goals must be a range (low, high) with 1 <= low <= high, got {self.n_goals}")
+        for name in ("timesteps", "pool_size", "val_size", "batch_size", "epoch_batches"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.imitation_batches < 0:
+            raise ValueError(f"imitation_batches must be >= 0, got {self.imitation_batches}")
+        for name in ("lr", "imitation_lr", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 < self.alpha < 1:
+            raise ValueError(f"alpha must be in (0, 1), got {self.alpha}")
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -152,23 +163,52 @@ def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
     write_atomic(path, buf.getvalue())
 
 
+#: What ``torch.load`` of a damaged or foreign file can raise: torch's zip reader, pickle, truncation, and
+#: whatever a stray pickle opcode stream trips over.
+_LOAD_ERRORS = (OSError, EOFError, RuntimeError, pickle.UnpicklingError, ValueError, TypeError, KeyError,
+                AttributeError, IndexError, ImportError, struct.error)  # fmt: skip
+
+
 def _read_state(path: str | Path) -> dict[str, Any]:
-    """A checkpoint's dict; ``ValueError`` naming the file if it is not one of this module's."""
+    """A checkpoint's dict; an :class:`InputError` naming the file if it is not a complete one of this module's."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(path, "checkpoint", "is a directory, expected a .pt of `armtable train --algo reinforce`")
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as exc:
-        raise ValueError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+    except _LOAD_ERRORS as exc:
+        raise InputError(path, "checkpoint", f"not a readable checkpoint: truncated, or not a PyTorch file "
+                                             f"({exception_reason(exc)})") from None  # fmt: skip
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: format: expected {CHECKPOINT_FORMAT!r}")
+        raise InputError(path, "format", f"expected {CHECKPOINT_FORMAT!r} (a .pt of `armtable train --algo reinforce`)")
+    for key in ("config", "model", "steps", "imitation_batches", "epoch", "best_val", "wall_s"):
+        if key not in state:
+            raise InputError(path, key, "missing from the checkpoint")
     return state
 
 
+def _load_into(module: Any, state: dict[str, Any], key: str, path: Path, hint: str = "") -> None:
+    """``module.load_state_dict(state[key])``; a missing or mismatched entry is an :class:`InputError`."""
+    try:
+        module.load_state_dict(state[key])
+    except (KeyError, RuntimeError, TypeError, ValueError, AttributeError) as exc:
+        raise InputError(path, key, f"does not fit the model{hint} ({exception_reason(exc)})") from None
+
+
 def load_attention(path: str | Path) -> tuple[AttentionModel, dict[str, Any]]:
-    """The policy stored in ``path`` (a ``.pt`` of this module) and the checkpoint's metadata."""
+    """The policy stored in ``path`` (a ``.pt`` of this module) and the checkpoint's metadata.
+
+    A file that is not a complete checkpoint of this module is an :class:`InputError` naming it.
+    """
     path = Path(path)
     state = _read_state(path)
-    model = AttentionModel(AttentionConfig(**state["config"]["model"]))
-    model.load_state_dict(state["model"])
+    try:
+        config = AttentionConfig(**state["config"]["model"])
+    except (KeyError, TypeError, ValueError) as exc:
+        reason = f"not the settings of an attention model ({exception_reason(exc)})"
+        raise InputError(path, "config.model", reason) from None
+    model = AttentionModel(config)
+    _load_into(model, state, "model", path)
     model.eval()
     meta = {k: v for k, v in state.items() if k not in ("model", "baseline", "optimizer", "rng")}
     return model, meta
@@ -195,8 +235,6 @@ class ReinforceTrainer:
         self, config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
     ) -> None:
         self.config, self.out, self.progress = config, Path(out), progress
-        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
-        write_json(self.out / "config.json", {"algo": "reinforce", **config.to_dict()})
         torch.manual_seed(config.seed)
         self.rng = np.random.default_rng(config.seed)
         self.model = AttentionModel(config.model)
@@ -204,7 +242,9 @@ class ReinforceTrainer:
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.imitation_lr)
         self.steps, self.imitated, self.epoch, self.best_val, self.wall = 0, 0, 0, math.inf, 0.0
         if resume is not None:
-            self._restore(resume)
+            self._restore(resume)  # a bad checkpoint is refused before anything is written
+        (self.out / "checkpoints").mkdir(parents=True, exist_ok=True)
+        write_json(self.out / "config.json", {"algo": "reinforce", **config.to_dict()})
         self.baseline.eval()
         low, high = config.n_goals
         pools = [RandomInstanceGenerator((low, high), pool_size=size, pool_seed=config.pool_seed + k)
@@ -223,16 +263,21 @@ class ReinforceTrainer:
         self.bar: Any = None
 
     def _restore(self, resume: str | Path) -> None:
-        state = _read_state(resume)
+        path = Path(resume)
+        state = _read_state(path)
         if "optimizer" not in state:
-            raise ValueError(f"{resume}: a policy-only checkpoint; resume from one under checkpoints/")
-        self.model.load_state_dict(state["model"])
-        self.baseline.load_state_dict(state["baseline"])
-        self.optimizer.load_state_dict(state["optimizer"])
+            raise InputError(path, "optimizer", "missing: a policy-only checkpoint; resume from one under checkpoints/")
+        hint = " of these settings; resume with the run's own (--config RUN/config.json)"
+        _load_into(self.model, state, "model", path, hint)
+        _load_into(self.baseline, state, "baseline", path, hint)
+        _load_into(self.optimizer, state, "optimizer", path, hint)
         self.steps, self.imitated, self.epoch = state["steps"], state["imitation_batches"], state["epoch"]
         self.best_val, self.wall = state["best_val"], state["wall_s"]
-        self.rng.bit_generator.state = state["rng"]["numpy"]
-        torch.set_rng_state(state["rng"]["torch"])
+        try:
+            self.rng.bit_generator.state = state["rng"]["numpy"]
+            torch.set_rng_state(state["rng"]["torch"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            raise InputError(path, "rng", f"not the random state of a run ({exception_reason(exc)})") from None
 
     def state(self, kind: str) -> dict[str, Any]:
         """A checkpoint: ``"policy"`` (the model and counters) or ``"full"`` (resumable)."""

@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "read_json", "write_atomic", "write_json"]
+__all__ = ["InputError", "exception_reason", "read_json", "write_atomic", "write_json"]
 
 
 class InputError(ValueError):
@@ -24,6 +24,21 @@ class InputError(ValueError):
         self.source, self.field, self.reason = str(source), field, reason
         where = f"{self.source}: {field}" if field else self.source
         super().__init__(f"{where}: {reason}".replace("\n", " "))
+
+
+def exception_reason(exc: BaseException, limit: int = 160) -> str:
+    """``"Type: message"`` of ``exc`` on one line, for the reason of an :class:`InputError`.
+
+    Only the message's first sentence of its first line is kept (library messages such as torch's
+    run on with advice), cut to ``limit`` characters.
+    """
+    lines = str(exc).strip().splitlines()
+    text = lines[0] if lines else ""
+    head, dot, _ = text.partition(". ")
+    text = head + dot.strip() if dot else text
+    if len(text) > limit:
+        text = text[: limit - 3] + "..."
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:

@@ -6,35 +6,104 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from armtable.planners.fileio import InputError
 
 __all__ = ["register"]
 
 
+def _setting(source: str, key: str, value: Any, default: Any) -> Any:
+    """``value`` of a ``--config`` setting, checked against the type of its default."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(default):
+        if not isinstance(value, dict):
+            raise InputError(source, key, f"expected an object of settings, got {value!r}")
+        return type(default)(**_settings(source, value, default, prefix=f"{key}."))
+    if isinstance(default, tuple):
+        if not (isinstance(value, list) and len(value) == len(default) and all(type(v) is int for v in value)):
+            raise InputError(source, key, f"expected a list of {len(default)} integers, got {value!r}")
+        return tuple(value)
+    if isinstance(default, float):
+        if type(value) not in (int, float):
+            raise InputError(source, key, f"expected a number, got {value!r}")
+        return float(value)
+    if type(value) is not type(default):
+        raise InputError(source, key, f"expected {type(default).__name__}, got {value!r}")
+    return value
+
+
+def _settings(source: str, data: dict[str, Any], defaults: Any, prefix: str = "") -> dict[str, Any]:
+    """The settings of a ``--config`` object, each a field of the dataclass instance ``defaults``."""
+    import dataclasses
+
+    known = [f.name for f in dataclasses.fields(defaults)]
+    out = {}
+    for key, value in data.items():
+        if key not in known:
+            raise InputError(source, prefix + key, f"unknown setting; known: {', '.join(known)}")
+        out[key] = _setting(source, prefix + key, value, getattr(defaults, key))
+    return out
+
+
+def _train_config(args: argparse.Namespace) -> Any:
+    """The ``PPOConfig`` or ``ReinforceConfig`` of ``train``: defaults, then ``--config``, then the flags."""
+    if args.algo == "reinforce":
+        from armtable.agents.reinforce import ReinforceConfig as Config
+    else:
+        from armtable.agents.ppo import PPOConfig as Config
+    data: dict[str, Any] = {}
+    if args.config is not None:
+        from armtable.planners.fileio import read_json
+
+        raw = read_json(args.config)
+        if not isinstance(raw, dict):
+            raise InputError(args.config, "settings", "expected a JSON object (the keys of a run's config.json)")
+        raw = dict(raw)
+        algo = raw.pop("algo", args.algo)
+        if algo != args.algo:
+            raise InputError(args.config, "algo", f"is {algo!r}, but the command line says --algo {args.algo}")
+        data = _settings(args.config, raw, Config())
+    flags = {"timesteps": args.timesteps, "seed": args.seed, "n_goals": tuple(args.n_goals) if args.n_goals else None}
+    if args.algo == "ppo":
+        flags["env"] = args.env
+    data.update({k: v for k, v in flags.items() if v is not None})
+    if args.algo == "reinforce" and data.get("env", args.env or "goal_ordering") != "goal_ordering":
+        reason = "reinforce trains the pointer model, which orders goals: use --env goal_ordering"
+        raise InputError("<command line>", "--algo", reason)
+    try:
+        return Config(**data)
+    except ValueError as exc:
+        key = str(exc).split(" ", 1)[0]
+        from_flag = key in flags and flags[key] is not None
+        source = "<command line>" if from_flag or args.config is None else args.config
+        field = f"--{key.replace('_', '-')}" if from_flag else key
+        raise InputError(source, field, str(exc).removeprefix(f"{key} ")) from None
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     where = "<command line>"
     if args.timesteps < 1:
         raise InputError(where, "--timesteps", f"must be >= 1, got {args.timesteps}")
-    if args.resume is not None and not Path(args.resume).is_file():
-        raise InputError(args.resume, "--resume", "no such checkpoint file")
-    extra = {"n_goals": tuple(args.n_goals)} if args.n_goals else {}
-    try:
-        if args.algo == "reinforce":
-            if args.env != "goal_ordering":
-                reason = "reinforce trains the pointer model, which orders goals: use --env goal_ordering"
-                raise InputError(where, "--algo", reason)
-            from armtable.agents.reinforce import ReinforceConfig, train_reinforce
+    if args.resume is not None:
+        resume = Path(args.resume)
+        if resume.is_dir():
+            raise InputError(resume, "--resume", "is a directory; give a checkpoint file of the run (checkpoints/...)")
+        if not resume.is_file():
+            raise InputError(resume, "--resume", "no such checkpoint file")
+        expected = {"reinforce": ".pt", "ppo": ".zip"}[args.algo]
+        if resume.suffix != expected:
+            raise InputError(resume, "--resume", f"--algo {args.algo} resumes from a {expected} checkpoint")
+    config = _train_config(args)
+    if args.algo == "reinforce":
+        from armtable.agents.reinforce import train_reinforce
 
-            config = ReinforceConfig(timesteps=args.timesteps, seed=args.seed, **extra)
-            summary = train_reinforce(config, args.out, resume=args.resume, progress=not args.quiet)
-        else:
-            from armtable.agents.ppo import PPOConfig, train_ppo
+        summary = train_reinforce(config, args.out, resume=args.resume, progress=not args.quiet)
+    else:
+        from armtable.agents.ppo import train_ppo
 
-            config = PPOConfig(env=args.env, timesteps=args.timesteps, seed=args.seed, **extra)
-            summary = train_ppo(config, args.out, resume=args.resume, progress=not args.quiet)
-    except ValueError as exc:
-        raise InputError(where, "--n-goals" if "n_goals" in str(exc) else "arguments", str(exc)) from None
+        summary = train_ppo(config, args.out, resume=args.resume, progress=not args.quiet)
     print(f"trained {summary['timesteps']} steps in {summary['wall_s']:.0f} s -> {summary['policy']}", file=sys.stderr)
     return 130 if summary["interrupted"] else 0
 
@@ -62,6 +131,8 @@ def _planners(specs: list[str]) -> list:
     for spec in specs:
         try:
             out.append(resolve_planner(spec))
+        except InputError:  # a damaged or foreign checkpoint file: it names the file and the field
+            raise
         except ValueError as exc:
             raise InputError(spec, "agent", str(exc).removeprefix(f"{spec}: ")) from None
     return out
@@ -89,14 +160,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``train`` and ``evaluate`` to ``subparsers`` (each leaf sets ``func``)."""
     t = subparsers.add_parser("train", help="train an agent: MaskablePPO on an env, or the pointer model by REINFORCE")
-    t.add_argument("--env", choices=["goal_ordering", "table_angle"], default="goal_ordering")
+    t.add_argument("--env", choices=["goal_ordering", "table_angle"], help="the env (default goal_ordering)")
     t.add_argument("--algo", choices=["ppo", "reinforce"], default="ppo",
                    help="ppo: sb3-contrib MaskablePPO; reinforce: the attention/pointer model (goal_ordering only)")
     t.add_argument("--timesteps", type=int, required=True,
                    help="training budget: env steps (ppo) or decoded goals (reinforce)")
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--seed", type=int, help="seed of the run (default 0)")
     t.add_argument("--n-goals", type=int, nargs=2, metavar=("LOW", "HIGH"),
                    help="N range of the training objects (default: ppo 10 25, reinforce 10 50)")
+    t.add_argument("--config", metavar="FILE",
+                   help="JSON object of the algorithm's settings: the keys of a run's config.json (PPOConfig or"
+                   " ReinforceConfig fields, e.g. pool_size, checkpoint_freq, epoch_batches); --timesteps, --seed,"
+                   " --n-goals and --env override it. Resuming needs the settings the checkpoint was made with")
     t.add_argument("--resume", help="checkpoint to continue from (a .pt or .zip of the run's checkpoints)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.add_argument("--out", required=True, help="run directory (config, checkpoints, TensorBoard logs, best policy)")

@@ -73,7 +73,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
 def test_bad_checkpoints_are_named_errors(tmp_path):
     bad = tmp_path / "bad.pt"
     bad.write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match=r"bad\.pt: not a readable checkpoint"):
+    with pytest.raises(ValueError, match=r"bad\.pt: checkpoint: not a readable checkpoint"):
         load_attention(bad)
     torch.save({"format": "something-else"}, tmp_path / "other.pt")
     with pytest.raises(ValueError, match=r"other\.pt: format"):
