@@ -14,8 +14,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "check_output_dir", "check_output_file", "read_json", "short_repr", "write_atomic",
-           "write_json"]  # fmt: skip
+__all__ = ["InputError", "check_output_dir", "check_output_file", "exception_reason", "read_json", "short_repr",
+           "write_atomic", "write_json"]  # fmt: skip
 
 
 class InputError(ValueError):
@@ -76,6 +76,21 @@ def check_output_dir(path: str | os.PathLike[str], field: str) -> Path:
         return path
     _check_parents(path, field)
     return path
+
+
+def exception_reason(exc: BaseException, limit: int = 160) -> str:
+    """``"Type: message"`` of ``exc`` on one line, for the reason of an :class:`InputError`.
+
+    Only the message's first sentence of its first line is kept (library messages such as torch's
+    run on with advice), cut to ``limit`` characters.
+    """
+    lines = str(exc).strip().splitlines()
+    text = lines[0] if lines else ""
+    head, dot, _ = text.partition(". ")
+    text = head + dot.strip() if dot else text
+    if len(text) > limit:
+        text = text[: limit - 3] + "..."
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def write_atomic(path: str | os.PathLike[str], data: str | bytes) -> Path:

@@ -68,7 +68,7 @@ methods:
     [
         ("instances: [obj1]\nmethods: [gm]\ntimelimit: 5\n", "timelimit", "unknown field"),
         ("instances: [obj1]\nmethods: [gm, fast]\n", "methods[1].method", "unknown method 'fast'"),
-        ("instances: [obj1]\nmethods: [{method: gm, max_orders: 0}]\n", "methods[0].max_orders", "must be >= 1"),
+        ("instances: [obj1]\nmethods: [{method: gm, max_orders: 0}]\n", "methods[0].max_orders", "must be in [1, "),
         (
             "instances: [obj1]\nmethods: [{method: gm, one_branch: yes please}]\n",
             "methods[0].one_branch",
@@ -81,7 +81,7 @@ methods:
         ("instances: [obj1]\nmethods: [{agent: nearest_neighbour, placement: fast}]\n", "methods[0].placement",
          "unknown method 'fast'"),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, decode: beam}]\n", "methods[0].decode", "greedy or"),
-        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, samples: 0}]\n", "methods[0].samples", ">= 1"),
+        ("instances: [obj1]\nmethods: [{agent: clustered_lkh, samples: 0}]\n", "methods[0].samples", "must be in [1, "),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, improve: 3opt}]\n", "methods[0].improve", "must be 2opt"),
         ("instances: [obj1]\nmethods: [{agent: clustered_lkh, temperature: 2}]\n", "methods[0].temperature",
          "unknown field"),
