@@ -5,5 +5,10 @@ The importable layers are :mod:`armtable.planners` (cell model, kinematics, coll
 this package holds only the ``armtable`` command line.
 """
 
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("armtable")  # the one version: pyproject.toml's
+except PackageNotFoundError:  # a source tree that is not installed
+    __version__ = "0+unknown"
 __all__ = ["__version__"]

@@ -36,9 +36,11 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armtable`` command."""
+    from armtable import __version__
     from armtable.cli import experiments, learn, plan
 
     parser = _Parser(prog="armtable", description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"armtable {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     plan.register(sub)
     learn.register(sub)

@@ -101,3 +101,12 @@ def test_numbers_out_of_range_are_usage_errors(tmp_path, capsys, monkeypatch, ar
     line = _error_line(capsys)
     assert line.startswith("armtable: error: <command line>: --") and ("must be" in line or "expected" in line), line
     assert not list(tmp_path.iterdir())
+
+
+def test_the_version_is_pyprojects(capsys):
+    import tomllib
+    from pathlib import Path
+
+    project = tomllib.loads((Path(__file__).parents[2] / "pyproject.toml").read_text())["project"]
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"armtable {project['version']}"

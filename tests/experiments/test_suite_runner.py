@@ -154,7 +154,8 @@ def test_cli_handlers_raise_input_errors_and_the_cli_prints_one_line(tmp_path, t
         capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [f"armtable: error: {bad}: methods[0].max_orders: must be in [1, 1000000000], got -2"]
+    expected = f"armtable: error: {bad}: methods[0].max_orders: must be in [1, 1000000000], got -2"
+    assert proc.stderr.strip().splitlines() == [expected]
 
 
 def test_a_second_runner_on_the_same_folder_is_refused(tmp_path, tiny_suite):
