@@ -32,7 +32,7 @@ The pieces, one concern per module:
 
 from gymnasium.envs.registration import register, registry
 
-__all__ = ["ENV_IDS", "MAX_EPISODE_STEPS"]
+__all__ = ["ENV_IDS", "ENV_KWARGS", "MAX_EPISODE_STEPS", "VECTOR_ENTRY_POINTS"]
 
 #: ``max_episode_steps`` of both ids: a guard only, since an episode ends by itself after N steps
 #: (N <= max_goals; the paper's largest objects have 75 goals).
@@ -40,10 +40,25 @@ MAX_EPISODE_STEPS = 100
 
 #: The registered ids and their entry points.
 ENV_IDS: dict[str, str] = {
+    "armtable/GoalOrdering-v1": "armtable.envs.goal_ordering:GoalOrderingEnv",
+    "armtable/TableAngle-v1": "armtable.envs.table_angle:TableAngleEnv",
     "armtable/GoalOrdering-v0": "armtable.envs.goal_ordering:GoalOrderingEnv",
     "armtable/TableAngle-v0": "armtable.envs.table_angle:TableAngleEnv",
+}
+#: The keyword arguments each id fixes (v1: lazy collision checks).
+ENV_KWARGS: dict[str, dict[str, str]] = {
+    "armtable/GoalOrdering-v1": {"checks": "lazy"},
+    "armtable/TableAngle-v1": {"checks": "lazy"},
+    "armtable/GoalOrdering-v0": {"checks": "eager"},
+    "armtable/TableAngle-v0": {"checks": "eager"},
+}
+#: The vector entry points (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``).
+VECTOR_ENTRY_POINTS: dict[str, str] = {
+    "armtable/GoalOrdering-v1": "armtable.envs.vector:make_goal_ordering_vector",
+    "armtable/TableAngle-v1": "armtable.envs.vector:make_table_angle_vector",
 }
 
 for _env_id, _entry_point in ENV_IDS.items():
     if _env_id not in registry:
-        register(id=_env_id, entry_point=_entry_point, max_episode_steps=MAX_EPISODE_STEPS)
+        register(id=_env_id, entry_point=_entry_point, vector_entry_point=VECTOR_ENTRY_POINTS.get(_env_id),
+                 max_episode_steps=MAX_EPISODE_STEPS, kwargs=ENV_KWARGS[_env_id])  # fmt: skip

@@ -18,15 +18,15 @@ decides what an action chooses (:meth:`ArmTableEnv._apply`) and which actions ar
 from __future__ import annotations
 
 import operator
+import os
 import time
-from collections import OrderedDict
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
 from armtable.envs.generator import InstanceGenerator, RandomInstanceGenerator
-from armtable.envs.oracle import Oracle
+from armtable.envs.oracle import Oracle, OraclePool
 from armtable.envs.reward import failure_penalty
 from armtable.envs.types import EpisodeState, ObservationBounds
 from armtable.envs.viewer import CellViewer
@@ -35,7 +35,11 @@ from armtable.planners.problem.instance import Instance
 from armtable.planners.solution import Solution
 from armtable.planners.verify import path_working_time
 
-__all__ = ["MAX_REDRAWS", "ArmTableEnv"]
+__all__ = ["CHECKS", "MAX_REDRAWS", "ArmTableEnv"]
+
+#: How an env checks collisions: ``"eager"`` (v0: every candidate action each step, so the mask
+#: is exact) or ``"lazy"`` (v1: only the action taken; the mask may let a blocked action through).
+CHECKS: tuple[str, ...] = ("eager", "lazy")
 
 #: Generated instances on which no first move is collision-free are drawn again, this many times at most.
 MAX_REDRAWS = 20
@@ -68,13 +72,16 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         oracle_cache: int = 64,
         collision: str = "certified",
         margin: float = 0.0,
+        checks: str = "eager",
+        verdict_cache: str | os.PathLike[str] | None = None,
+        oracles: OraclePool | None = None,
     ) -> None:
         check_collision_mode(collision, margin)
-        self.collision, self.margin = collision, float(margin)
+        if checks not in CHECKS:
+            raise ValueError(f"checks must be one of {CHECKS}, got {checks!r}")
+        self.collision, self.margin, self.checks = collision, float(margin), checks
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        if oracle_cache < 1:
-            raise ValueError(f"oracle_cache must be >= 1, got {oracle_cache}")
         self.generator = generator or RandomInstanceGenerator()
         self.max_goals = int(max_goals or self.generator.max_goals)
         if self.max_goals < self.generator.max_goals:
@@ -84,9 +91,13 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self.penalty = penalty
         self.viewer = viewer or CellViewer()
         self.render_mode = render_mode
-        self.oracle_cache = int(oracle_cache)
+        if oracles is None:
+            oracles = OraclePool(oracle_cache, collision=collision, margin=margin, verdict_cache=verdict_cache)
+        elif (oracles.collision, oracles.margin) != (self.collision, self.margin):
+            raise ValueError("the shared oracle pool checks moves another way (collision/margin) than this env")
+        self.oracles = oracles
+        self.oracle_cache = oracles.capacity
         self.bounds = ObservationBounds.of(self.generator.cell)
-        self._oracles: OrderedDict[Instance, Oracle] = OrderedDict()
         self._state: EpisodeState | None = None
         self._oracle: Oracle | None = None
         self._solution_path: np.ndarray | None = None
@@ -132,14 +143,8 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return self._oracle
 
     def oracle_for(self, instance: Instance) -> Oracle:
-        """The cached oracle of ``instance`` (built on first use)."""
-        oracle = self._oracles.get(instance)
-        if oracle is None:
-            oracle = self._oracles[instance] = Oracle(instance, collision=self.collision, margin=self.margin)
-            while len(self._oracles) > self.oracle_cache:
-                self._oracles.popitem(last=False)
-        self._oracles.move_to_end(instance)
-        return oracle
+        """The cached oracle of ``instance`` (built on first use; see :class:`OraclePool`)."""
+        return self.oracles.get(instance)
 
     def action_masks(self) -> np.ndarray:
         """``(n_actions,)`` bool, True for the actions allowed now (what MaskablePPO asks for).
@@ -212,6 +217,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         return None
 
     def close(self) -> None:
+        self.oracles.save()  # the new collision verdicts, if a verdict cache folder was given
         self.viewer.close()
 
     # ------------------------------------------------------------------ observation and info

@@ -1,7 +1,8 @@
-"""``armtable/GoalOrdering-v0``: the agent orders the goals, the planner places table and arm."""
+"""``armtable/GoalOrdering-v1`` (and ``-v0``): the agent orders the goals, the planner places table and arm."""
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -9,6 +10,7 @@ from gymnasium import spaces
 
 from armtable.envs.base import ArmTableEnv
 from armtable.envs.generator import InstanceGenerator
+from armtable.envs.oracle import OraclePool
 from armtable.envs.reward import RewardFn, make_reward
 from armtable.envs.viewer import CellViewer
 from armtable.planners.search import move_cost
@@ -32,9 +34,15 @@ class GoalOrderingEnv(ArmTableEnv):
     ## Action Space
 
     ``Discrete(max_goals)``: the index of the next goal. Allowed (``action_masks()``, also
-    ``info["action_mask"]`` as int8) are the goals of the instance not visited yet that the
-    oracle can reach from the current configuration without collision. Any other action
-    (visited, padding, unreachable) is not an error: it ends the episode with ``-penalty``.
+    ``info["action_mask"]`` as int8) are the goals of the instance not visited yet that are not
+    known to be blocked. v0 (``checks="eager"``) checks every unvisited goal at every step, so
+    an allowed goal is always reachable. v1 (``checks="lazy"``) checks only the goal the agent
+    takes: an allowed goal can turn out *blocked* (no collision-free move to any of its
+    configurations, or, for the last goal, none that also returns home). Then nothing moves,
+    the reward is 0, ``info["blocked"]`` names the goal, it is masked out at this position, and
+    the episode goes on; if no allowed goal is left it ends as a dead end. Any action outside
+    the mask (visited, padding, known to be blocked) is not an error: it ends the episode with
+    ``-penalty``.
 
     ## Observation Space
 
@@ -50,7 +58,9 @@ class GoalOrderingEnv(ArmTableEnv):
     | ``visited`` | (M,) | 1 for visited goals |
     | ``configuration`` | (7,) | current configuration (rad), table angle first |
     | ``tcp_position`` | (3,) | current TCP position in the workpiece frame (m) |
-    | ``move_time`` | (M,) | time (s) of the oracle's move to each allowed goal, 0 otherwise |
+    | ``move_time`` | (M,) | time (s) of the oracle's move to each allowed goal, 0 otherwise; v1: |
+    | | | the exact time where known, else its lower bound (collisions ignored) |
+    | ``move_exact`` | (M,) | v1 only: 1 where ``move_time`` is the exact collision-free time |
     | ``action_mask`` | (M,) | the action mask as 0/1 |
 
     Bounds come from the generator's cell; an instance with another cell is clipped into them.
@@ -109,7 +119,7 @@ class GoalOrderingEnv(ArmTableEnv):
     >>> import numpy as np
     >>> import armtable.envs
     >>> from armtable.envs.generator import RandomInstanceGenerator
-    >>> env = gym.make("armtable/GoalOrdering-v0", generator=RandomInstanceGenerator(5, pool_size=2))
+    >>> env = gym.make("armtable/GoalOrdering-v1", generator=RandomInstanceGenerator(5, pool_size=2))
     >>> obs, info = env.reset(seed=42)
     >>> obs["move_time"].shape, env.action_space
     ((5,), Discrete(5))
@@ -122,7 +132,7 @@ class GoalOrderingEnv(ArmTableEnv):
     True
     """
 
-    env_id = "armtable/GoalOrdering-v0"
+    env_id = "armtable/GoalOrdering-v0"  # the instance's id is set from checks in __init__
 
     def __init__(
         self,
@@ -136,6 +146,9 @@ class GoalOrderingEnv(ArmTableEnv):
         oracle_cache: int = 64,
         collision: str = "certified",
         margin: float = 0.0,
+        checks: str = "eager",
+        verdict_cache: str | os.PathLike[str] | None = None,
+        oracles: OraclePool | None = None,
     ) -> None:
         super().__init__(
             generator=generator,
@@ -146,29 +159,44 @@ class GoalOrderingEnv(ArmTableEnv):
             oracle_cache=oracle_cache,
             collision=collision,
             margin=margin,
+            checks=checks,
+            verdict_cache=verdict_cache,
+            oracles=oracles,
         )
+        self.env_id = "armtable/GoalOrdering-v1" if checks == "lazy" else "armtable/GoalOrdering-v0"
         self.reward_fn = make_reward(reward)
         m, b = self.max_goals, self.bounds
         self.action_space = spaces.Discrete(m)
-        self.observation_space = spaces.Dict(
-            {**b.goal_spaces(m), "move_time": b.box(0.0, b.time, (m,)), "action_mask": b.box(0.0, 1.0, (m,))}
-        )
-        self._near_vertex = np.zeros(0, dtype=int)
-        self._near_time = np.zeros(0)
+        entries = {**b.goal_spaces(m), "move_time": b.box(0.0, b.time, (m,))}
+        if checks == "lazy":
+            entries["move_exact"] = b.box(0.0, 1.0, (m,))
+        self.observation_space = spaces.Dict({**entries, "action_mask": b.box(0.0, 1.0, (m,))})
+        self._near_vertex = np.zeros(0, dtype=int)  # (N,) GM's vertex; -1 blocked; -2 not checked (lazy)
+        self._near_time = np.zeros(0)  # (N,) its time (s); lazy: the lower bound where not checked
         self._allowed = np.zeros(m, dtype=bool)
+        self._blocked: int | None = None
+        self._tried: dict[int, tuple[int, float]] = {}  # lazy: goals checked at this position -> (vertex, time)
 
     def _refresh(self) -> None:
-        """GM's move to every unvisited goal: one batched oracle query."""
+        """GM's move to every unvisited goal: one batched oracle query (lazy: what is known, and bounds)."""
         st, n = self.state, self.state.n_goals
         self._near_vertex, self._near_time = np.full(n, -1), np.full(n, np.inf)
         todo = st.unvisited()
         if len(todo) and not st.done:
-            v, t = self.oracle.nearest(st.position, todo, home_check=len(todo) == 1)
+            last = len(todo) == 1
+            if self.checks == "lazy":  # what this episode learned here, else the lower bound
+                v = np.array([self._tried.get(int(g), (-2, np.nan))[0] for g in todo])
+                t = np.array([self._tried.get(int(g), (-2, np.nan))[1] for g in todo])
+                t = np.where(v == -2, self.oracle.lower_bound(st.position)[todo], t)
+            else:
+                v, t = self.oracle.nearest(st.position, todo, home_check=last)
             self._near_vertex[todo], self._near_time[todo] = v, t
         self._allowed = np.zeros(self.max_goals, dtype=bool)
-        self._allowed[:n] = self._near_vertex >= 0
+        self._allowed[:n] = self._near_vertex != -1
+        self._allowed[:n][st.visited] = False
 
     def _begin(self, options: dict[str, Any]) -> None:
+        self._blocked, self._tried = None, {}
         self._refresh()
 
     def _mask(self) -> np.ndarray:
@@ -176,9 +204,20 @@ class GoalOrderingEnv(ArmTableEnv):
 
     def _apply(self, action: int) -> float:
         st, oracle = self.state, self.oracle
+        self._blocked = None
+        if self._near_vertex[action] == -2:  # lazy: check the goal taken, now
+            last = int((~st.visited).sum()) == 1
+            v, t = oracle.nearest(st.position, [action], home_check=last)
+            self._near_vertex[action], self._near_time[action] = v[0], t[0]
+            self._tried[int(action)] = (int(v[0]), float(t[0]))
+            if v[0] == -1:  # blocked: nothing moves; the goal is masked out at this position
+                self._allowed[action] = False
+                self._blocked = int(action)
+                return 0.0
         vertex, t = int(self._near_vertex[action]), float(self._near_time[action])
         q = oracle.configuration(action, vertex)
         st.advance(action, vertex, q, t)
+        self._tried = {}  # a new position: nothing checked from here yet
         if st.visited.all():
             st.go_home(float(move_cost(q, np.asarray(st.instance.home), st.instance.cell.max_speed)))
             reward, path = self.reward_fn.completion(st, oracle)
@@ -188,11 +227,20 @@ class GoalOrderingEnv(ArmTableEnv):
         self._refresh()
         return reward
 
+    def _info(self) -> dict[str, Any]:
+        info = super()._info()
+        if self._blocked is not None:
+            info["blocked"] = self._blocked
+        return info
+
     def _extra_observation(self) -> dict[str, np.ndarray]:
-        return {
-            "move_time": self._padded(self.bounds.clip_time(self._near_time)),
-            "action_mask": self.action_masks().astype(np.float32),
-        }
+        known = self._near_vertex >= 0
+        time = np.where(self._allowed[: len(self._near_time)], self._near_time, 0.0)
+        obs = {"move_time": self._padded(self.bounds.clip_time(time))}
+        if self.checks == "lazy":
+            obs["move_exact"] = self._padded(known.astype(np.float32))
+        obs["action_mask"] = self.action_masks().astype(np.float32)
+        return obs
 
     def _settings(self) -> dict[str, Any]:
         return {"reward": self.reward_fn.name, "table_step_deg": 5.0, "placement": "gm"}

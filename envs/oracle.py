@@ -10,14 +10,21 @@ verdicts. The envs ask it one batched question per step:
   also have a collision-free move home);
 - :meth:`Oracle.free` - which candidate configurations of one goal a collision-free move from
   the current configuration reaches (and, for the last goal, leaves for home);
-- :meth:`Oracle.exact` - DM (:func:`armtable.planners.search.dijkstra_search`) over a whole order.
+- :meth:`Oracle.exact` - DM (:func:`armtable.planners.search.dijkstra_search`) over a whole order;
+- :meth:`Oracle.lower_bound` - for the lazy (v1) envs: each goal's quickest move from the current
+  configuration with collisions ignored, no check at all.
 
 The answers depend only on the instance, never on what was cached before, so episodes stay
-reproducible while an instance's later episodes get cheaper.
+reproducible while an instance's later episodes get cheaper. An :class:`OraclePool` keeps the
+oracles of many instances (least recently used first out), shared by the envs of a vector env,
+and, given a folder, persists each graph's collision verdicts across processes and runs
+(:class:`armtable.planners.search.verdicts.VerdictStore`).
 """
 
 from __future__ import annotations
 
+import os
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
@@ -27,8 +34,9 @@ import numpy as np
 from armtable.planners.cell.kinematics import object_from_tcp
 from armtable.planners.problem.instance import FACES, Instance
 from armtable.planners.search import HOME, SearchResult, build_graph, dijkstra_search, move_cost
+from armtable.planners.search.verdicts import VerdictStore, verdict_key
 
-__all__ = ["Oracle", "numba_threads"]
+__all__ = ["Oracle", "OraclePool", "numba_threads"]
 
 _MEMO_LIMIT = 200_000
 
@@ -60,14 +68,19 @@ class Oracle:
             cores: 1 thread 1.5-8x faster per step, 2x for DM). Parallelism belongs across
             envs (vector envs). None keeps numba's setting.
         collision, margin: what a collision-free move is (:func:`armtable.planners.search.build_graph`).
+        store: where the graph's verdicts persist (loaded now, written by :meth:`save`); None: nowhere.
     """
 
     def __init__(
         self, instance: Instance, *, batch: int = 8, threads: int | None = 1, collision: str = "certified",
-        margin: float = 0.0,
+        margin: float = 0.0, store: VerdictStore | None = None,
     ) -> None:
         self.instance = instance
         self.graph = build_graph(instance, collision=collision, margin=margin)
+        self.store = store
+        self._key = verdict_key(instance, self.graph) if store is not None else ""
+        self.loaded = store.load(self.graph, self._key) if store is not None else 0
+        self._saved_checks = 0
         self.angles = self.graph.candidates.angles
         self.batch = batch
         self.threads = threads
@@ -81,6 +94,15 @@ class Oracle:
         self._features: dict[int, dict[str, np.ndarray]] = {}
         self._tcp: dict[tuple[int, int], np.ndarray] = {}
         self._orders: dict[Callable[[Instance], Sequence[int]], np.ndarray] = {}
+        self._lower: dict[tuple[int, int], np.ndarray] = {}
+
+    def save(self) -> bool:
+        """Write the graph's verdicts to the store if any were computed since the last save."""
+        if self.store is None or self.graph.checks == self._saved_checks:
+            return False
+        self.store.save(self.graph, self._key)
+        self._saved_checks = self.graph.checks
+        return True
 
     @property
     def n_goals(self) -> int:
@@ -155,6 +177,20 @@ class Oracle:
         return self._orders[order_fn]
 
     # ------------------------------------------------------------------ the per-step queries
+    def lower_bound(self, source: tuple[int, int]) -> np.ndarray:
+        """``(N,)`` for every goal, the quickest move from ``source`` to any of its vertices (s).
+
+        Collisions are ignored, so it is a lower bound on :meth:`nearest`'s time; no collision
+        check is made. Cached per source (do not modify the array).
+        """
+        if source not in self._lower:
+            if not hasattr(self, "_all_q"):
+                self._all_q = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)])
+                self._starts = np.cumsum([0] + [len(self.graph.vertices(g)) for g in range(self.n_goals - 1)])
+            times = move_cost(self.configuration(*source), self._all_q, self._speed)
+            self._remember(self._lower, source, np.minimum.reduceat(times, self._starts))
+        return self._lower[source]
+
     def nearest(
         self, source: tuple[int, int], goals: Sequence[int], *, home_check: bool
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -254,3 +290,44 @@ class Oracle:
         if len(memo) >= _MEMO_LIMIT:
             memo.clear()
         memo[key] = value
+
+
+class OraclePool:
+    """The oracles of recently used instances, least recently used first out.
+
+    Args:
+        capacity: oracles kept (>= 1).
+        collision, margin: what a collision-free move is, for every oracle.
+        verdict_cache: a folder where each instance's collision verdicts persist (across
+            episodes, processes and runs; see :class:`armtable.planners.search.verdicts.VerdictStore`),
+            or None. Verdicts are written when an oracle leaves the pool and on :meth:`save`.
+    """
+
+    def __init__(
+        self, capacity: int = 64, *, collision: str = "certified", margin: float = 0.0,
+        verdict_cache: str | os.PathLike[str] | None = None,
+    ) -> None:  # fmt: skip
+        if capacity < 1:
+            raise ValueError(f"oracle_cache must be >= 1, got {capacity}")
+        self.capacity, self.collision, self.margin = int(capacity), collision, float(margin)
+        self.store = VerdictStore(verdict_cache) if verdict_cache is not None else None
+        self._oracles: OrderedDict[Instance, Oracle] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._oracles)
+
+    def get(self, instance: Instance) -> Oracle:
+        """The oracle of ``instance`` (built on first use, with its stored verdicts)."""
+        oracle = self._oracles.get(instance)
+        if oracle is None:
+            oracle = Oracle(instance, collision=self.collision, margin=self.margin, store=self.store)
+            self._oracles[instance] = oracle
+            while len(self._oracles) > self.capacity:
+                _, evicted = self._oracles.popitem(last=False)
+                evicted.save()
+        self._oracles.move_to_end(instance)
+        return oracle
+
+    def save(self) -> int:
+        """Persist the new verdicts of every oracle in the pool; returns how many files were written."""
+        return sum(oracle.save() for oracle in self._oracles.values())

@@ -1,7 +1,8 @@
-"""``armtable/TableAngle-v0``: the order is given, the agent places table and arm for each goal."""
+"""``armtable/TableAngle-v1`` (and ``-v0``): the order is given, the agent places table and arm for each goal."""
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import Any
 
@@ -10,6 +11,7 @@ from gymnasium import spaces
 
 from armtable.envs.base import ArmTableEnv
 from armtable.envs.generator import ClusteredOrder, InstanceGenerator, OrderFn
+from armtable.envs.oracle import OraclePool, numba_threads
 from armtable.envs.viewer import CellViewer
 from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.candidates import table_angles
@@ -38,8 +40,11 @@ class TableAngleEnv(ArmTableEnv):
     ``max_branches``. Allowed (``action_masks()``, also ``info["action_mask"]`` as int8) are the
     slots holding a valid configuration of the current goal (reachable, inside the joint
     limits, not touching the table) with a collision-free move from the current configuration
-    and, for the last goal, a collision-free move home. Any other action ends the episode with
-    ``-penalty``; branches ranked K or later are not offered.
+    and, for the last goal, a collision-free move home. v0 checks every slot's move at every
+    step; v1 (``checks="lazy"``) only the slot taken, so an allowed slot can turn out
+    *blocked*: then nothing moves, the reward is 0, ``info["blocked"]`` is the slot, it is
+    masked out, and the episode goes on (a dead end if no slot is left). Any other action ends
+    the episode with ``-penalty``; branches ranked K or later are not offered.
 
     ## Observation Space
 
@@ -89,6 +94,10 @@ class TableAngleEnv(ArmTableEnv):
 
     ## Version History
 
+    - v1 (armtable 0.3.0): lazy collision checks (``checks="lazy"``): only the slot taken is
+      checked, an allowed slot may turn out blocked (reward 0, masked out, the episode goes on).
+      Feasible actions' transitions, rewards and solutions are v0's. Vector envs share oracles;
+      ``verdict_cache=FOLDER`` persists collision verdicts across runs.
     - v0: initial version. Since armtable 0.2.0 moves are certified by default
       (``collision="certified"``); ``collision="sampled"`` gives the 0.1 behaviour.
 
@@ -98,7 +107,7 @@ class TableAngleEnv(ArmTableEnv):
     >>> import numpy as np
     >>> import armtable.envs
     >>> from armtable.envs.generator import RandomInstanceGenerator
-    >>> env = gym.make("armtable/TableAngle-v0", generator=RandomInstanceGenerator(4, pool_size=1))
+    >>> env = gym.make("armtable/TableAngle-v1", generator=RandomInstanceGenerator(4, pool_size=1))
     >>> obs, info = env.reset(seed=0)
     >>> env.action_space, obs["candidate_move_time"].shape
     (Discrete(584), (584,))
@@ -125,6 +134,9 @@ class TableAngleEnv(ArmTableEnv):
         oracle_cache: int = 64,
         collision: str = "certified",
         margin: float = 0.0,
+        checks: str = "eager",
+        verdict_cache: str | os.PathLike[str] | None = None,
+        oracles: OraclePool | None = None,
     ) -> None:
         super().__init__(
             generator=generator,
@@ -135,7 +147,13 @@ class TableAngleEnv(ArmTableEnv):
             oracle_cache=oracle_cache,
             collision=collision,
             margin=margin,
+            checks=checks,
+            verdict_cache=verdict_cache,
+            oracles=oracles,
         )
+        self.env_id = "armtable/TableAngle-v1" if checks == "lazy" else "armtable/TableAngle-v0"
+        self._blocked: int | None = None
+        self._tried: set[int] = set()  # lazy: slots found blocked at this position
         if max_branches < 1:
             raise ValueError(f"max_branches must be >= 1, got {max_branches}")
         self.order_fn = order_fn or ClusteredOrder()
@@ -177,6 +195,7 @@ class TableAngleEnv(ArmTableEnv):
         angles = self.oracle.angles
         if len(angles) != len(self.angles) or not np.allclose(angles, self.angles):
             raise ValueError("the instance's table angles differ from the env's (another table range)")
+        self._blocked, self._tried = None, set()
         given = options.get("order")
         self.order = self._read_order(given) if given is not None else self.oracle.order(self.order_fn).copy()
         self._order_source = "options['order']" if given is not None else repr(self.order_fn)
@@ -195,7 +214,11 @@ class TableAngleEnv(ArmTableEnv):
         goal = int(self.order[s])
         vertices, slots = oracle.slots(goal, k)
         self._slot_vertex[slots] = vertices
-        self._allowed[slots] = oracle.free(st.position, goal, k, home_check=s == n - 1)
+        if self.checks == "lazy":  # every slot but those this episode found blocked here
+            self._allowed[slots] = True
+            self._allowed[list(self._tried)] = False
+        else:
+            self._allowed[slots] = oracle.free(st.position, goal, k, home_check=s == n - 1)
         self._move_time[slots] = oracle.move_times(st.position, goal)[vertices]
         following = int(self.order[s + 1]) if s + 1 < n else HOME
         self._next_time[slots] = oracle.next_min_times(goal, following)[vertices]
@@ -207,6 +230,13 @@ class TableAngleEnv(ArmTableEnv):
         st = self.state
         speed, home = st.instance.cell.max_speed, np.asarray(st.instance.home)
         goal, vertex = int(self.order[len(st.order)]), int(self._slot_vertex[action])
+        self._blocked = None
+        if self.checks == "lazy" and self._is_blocked(goal, vertex, last=len(st.order) == st.n_goals - 1):
+            self._allowed[action] = False  # nothing moves; the slot is masked out
+            self._blocked = int(action)
+            self._tried.add(int(action))
+            return 0.0
+        self._tried = set()
         q = self.oracle.configuration(goal, vertex)
         t = float(move_cost(st.configuration, q, speed))
         st.advance(goal, vertex, q, t)
@@ -218,6 +248,20 @@ class TableAngleEnv(ArmTableEnv):
             reward -= t_home
         self._refresh()
         return reward
+
+    def _is_blocked(self, goal: int, vertex: int, *, last: bool) -> bool:
+        """Lazy check of the move to ``vertex`` of ``goal`` (and home from it, for the last goal)."""
+        graph, (g0, v0) = self.oracle.graph, self.state.position
+        with numba_threads(self.oracle.threads):
+            if graph.collides(g0, np.array([v0]), goal, np.array([vertex]))[0]:
+                return True
+            return bool(last and graph.collides(goal, np.array([vertex]), HOME, np.zeros(1, dtype=int))[0])
+
+    def _info(self) -> dict[str, Any]:
+        info = super()._info()
+        if self._blocked is not None:
+            info["blocked"] = self._blocked
+        return info
 
     def slot_of(self, goal: int, vertex: int) -> int:
         """The action that places ``goal`` at its vertex ``vertex`` of the oracle's graph (-1 if none)."""

@@ -18,7 +18,11 @@ from armtable.planners.cell.certified import certified_moves_collide
 from armtable.planners.cell.collision import CellBoxes, moves_collide
 from armtable.planners.cell.model import Cell
 
-__all__ = ["COLLISION_MODES", "MAX_MARGIN", "check_collision_mode", "moves_collide_in_mode"]
+__all__ = ["COLLISION_MODES", "MAX_MARGIN", "VERDICT_VERSION", "check_collision_mode", "moves_collide_in_mode"]
+
+#: The version of the move verdicts: bump it whenever a kernel change may turn a verdict
+#: (persisted verdict caches, :mod:`armtable.planners.search.verdicts`, key on it).
+VERDICT_VERSION = "certified-1/sampled-1"
 
 #: The definitions of a collision-free move, the default first.
 COLLISION_MODES: tuple[str, ...] = ("certified", "sampled")

@@ -200,6 +200,10 @@ class SearchGraph:
             self._state[(goal_b, goal_a)] = m.T  # a straight move is the same both ways: one buffer
         return self._state[key]
 
+    def verdict_matrices(self) -> dict[tuple[int, int], np.ndarray]:
+        """The verdict matrices made so far (:meth:`state`), one per unordered pair ``goal_a <= goal_b``."""
+        return {key: m for key, m in self._state.items() if key[0] <= key[1]}
+
     def _collide(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
         """``(M,)`` verdicts of moves ``q_a -> q_b`` in the graph's collision mode (True = collides)."""
         return moves_collide_in_mode(self.cell, q_a, q_b, collision=self.collision, margin=self.margin,

@@ -14,9 +14,10 @@ import armtable.envs as envs
 from armtable.envs.goal_ordering import GoalOrderingEnv
 from armtable.envs.table_angle import TableAngleEnv
 
-CLASSES = {"armtable/GoalOrdering-v0": GoalOrderingEnv, "armtable/TableAngle-v0": TableAngleEnv}
+CLASSES = {"armtable/GoalOrdering-v1": GoalOrderingEnv, "armtable/TableAngle-v1": TableAngleEnv,
+           "armtable/GoalOrdering-v0": GoalOrderingEnv, "armtable/TableAngle-v0": TableAngleEnv}  # fmt: skip
 #: Small settings per env, to keep the checkers quick.
-SMALL = {"armtable/GoalOrdering-v0": {}, "armtable/TableAngle-v0": {"max_branches": 2}}
+SMALL = {env_id: {"max_branches": 2} if "TableAngle" in env_id else {} for env_id in CLASSES}
 
 
 def make_small(env_id: str, pool, **kwargs) -> gym.Env:
@@ -29,7 +30,10 @@ def test_both_ids_registered_with_string_entry_points():
         spec = gym.spec(env_id)
         assert spec.entry_point == entry_point and isinstance(spec.entry_point, str)
         assert spec.max_episode_steps == envs.MAX_EPISODE_STEPS
-    assert set(envs.__all__) == {"ENV_IDS", "MAX_EPISODE_STEPS"}
+    assert set(envs.__all__) == {"ENV_IDS", "ENV_KWARGS", "MAX_EPISODE_STEPS", "VECTOR_ENTRY_POINTS"}
+    for env_id in envs.ENV_IDS:  # v1 checks lazily, v0 as before; only v1 has a batched vector env
+        assert gym.spec(env_id).kwargs["checks"] == ("lazy" if env_id.endswith("-v1") else "eager")
+        assert (gym.spec(env_id).vector_entry_point is not None) == env_id.endswith("-v1")
 
 
 @pytest.mark.parametrize("env_id", sorted(CLASSES))

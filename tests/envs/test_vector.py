@@ -9,7 +9,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import armtable.envs as envs
 
-SMALL = {"armtable/GoalOrdering-v0": {}, "armtable/TableAngle-v0": {"max_branches": 2}}
+SMALL = {env_id: {"max_branches": 2} if "TableAngle" in env_id else {} for env_id in envs.ENV_IDS}
 
 
 def masked_actions(rng: np.random.Generator, masks: np.ndarray) -> np.ndarray:
