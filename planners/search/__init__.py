@@ -2,7 +2,7 @@
 
 - :mod:`armtable.planners.search.graph` - :class:`SearchGraph` (vertices, edge costs, cached
   collision verdicts) and :func:`build_graph`, the one way to build it;
-- :mod:`armtable.planners.search.greedy` - GM;
+- :mod:`armtable.planners.search.greedy` - GM, and greedy_move (GM's rule over the goals too);
 - :mod:`armtable.planners.search.dijkstra` - DM (exact, lazy collision checks);
 - :mod:`armtable.planners.search.kernels` - numba min-plus kernels of DM.
 """
@@ -17,7 +17,7 @@ from armtable.planners.search.graph import (
     build_graph,
     move_cost,
 )
-from armtable.planners.search.greedy import greedy_search
+from armtable.planners.search.greedy import first_free, greedy_move, greedy_search
 
 __all__ = [
     "HOME",
@@ -27,6 +27,8 @@ __all__ = [
     "SearchResult",
     "build_graph",
     "dijkstra_search",
+    "first_free",
+    "greedy_move",
     "greedy_search",
     "move_cost",
 ]
