@@ -3,7 +3,9 @@
 :func:`solve_with` turns a :class:`armtable.agents.planner.Planner`'s plan of one instance into a
 :class:`armtable.planners.solution.Solution`: the order is placed by a planner method (``gm``: the greedy
 search; ``dm``: the exact one; ``rs_dm1``...: Table II, :meth:`armtable.planners.methods.paper.Solver.solve_order`,
-via points included) unless the agent placed the goals itself (``placement="agent"``).
+via points included) unless the agent placed the goals itself (``placement="agent"``). A planner
+that places the goals and is ``replaceable`` (``greedy_move``) has both: its own path as ``"agent"``,
+and its order placed by any method.
 :func:`evaluate` runs every (planner, decode, placement) on every instance, verifies each
 solution (:func:`armtable.planners.verify.verify_solution`, python-fcl collisions), writes it as JSON
 under ``solutions/`` beside the CSV and appends a row to the CSV, rewritten atomically after
@@ -39,6 +41,7 @@ __all__ = [
     "evaluate",
     "improve_order",
     "place",
+    "placements_of",
     "resolve_placement",
     "solve_with",
     "write_csv",
@@ -92,17 +95,32 @@ def improve_order(instance: Instance, order: list[int], improve: str | None) -> 
 def resolve_placement(planner: Planner, placement: str | None) -> str:
     """``placement`` checked for ``planner``; None gives its default (``"agent"`` if it places, else ``"gm"``).
 
-    ``ValueError`` if ``"agent"`` is given for an order-only planner or the other way round,
-    or if it is no planner method.
+    ``ValueError`` if ``"agent"`` is given for an order-only planner, a planner method for a
+    planner that places and is not ``replaceable``, or if it is no planner method.
     """
     if placement is None:
         return AGENT_PLACEMENT if planner.places else "gm"
-    if planner.places != (placement == AGENT_PLACEMENT):
-        need = AGENT_PLACEMENT if planner.places else f"one of {list(METHODS)}"
-        raise ValueError(f"{planner.name}: placement must be {need}, got {placement!r}")
-    if not planner.places and placement not in METHODS:
+    if placement == AGENT_PLACEMENT:
+        if not planner.places:
+            raise ValueError(f"{planner.name}: placement must be one of {list(METHODS)}, got {placement!r}")
+        return placement
+    if planner.places and not planner.replaceable:
+        raise ValueError(f"{planner.name}: placement must be {AGENT_PLACEMENT}, got {placement!r}")
+    if placement not in METHODS:
         raise ValueError(f"unknown method {placement!r}; known: {', '.join(METHODS)}")
     return placement
+
+
+def placements_of(planner: Planner, placements: Sequence[str]) -> list[str]:
+    """The placements :func:`evaluate` runs ``planner`` with.
+
+    ``"agent"`` (its own path) if it places the goals, then ``placements``, unless it places and
+    is not ``replaceable``.
+    """
+    own = [AGENT_PLACEMENT] if planner.places else []
+    if planner.places and not planner.replaceable:
+        return own
+    return own + [p for p in placements if p != AGENT_PLACEMENT]
 
 
 def solve_with(
@@ -113,11 +131,13 @@ def solve_with(
 
     ``improve`` (:data:`IMPROVEMENTS`) runs a local search on the plan's order before the
     placement. ``calc_time`` is the whole: planning, improvement and placement. ``placement``
-    (:func:`resolve_placement`; None: the planner's default) must be ``"agent"`` exactly for
-    planners that place the goals themselves.
+    (:func:`resolve_placement`; None: the planner's default) is ``"agent"`` for a planner's own
+    path (``improve`` then None), and must be for planners that place and are not
+    ``replaceable``. A planner that places but found no cycle gives an infeasible solution
+    (``path`` None) under every placement, with ``stats["failure"]``.
     """
     placement = resolve_placement(planner, placement)
-    if planner.places and improve is not None:
+    if placement == AGENT_PLACEMENT and improve is not None:
         raise ValueError(f"{planner.name} places the goals itself: its order cannot be improved")
     start = time.perf_counter()
     plan = planner.plan(instance, decode=decode, samples=samples, seed=seed)
@@ -127,7 +147,10 @@ def solve_with(
     method = f"{planner.name}/{decode}{'+' + improve if improve else ''}/{placement}"
     settings = {**planner.describe(), "decode": decode, "samples": samples if decode == "sample" else 1,
                 "placement": placement, "improve": improve, "seed": seed}  # fmt: skip
-    if plan.path is not None:
+    if planner.places and plan.path is None:  # no cycle: its partial order has no placement either
+        stats = {**plan.stats, "plan_time_s": plan_time, "placement_time_s": 0.0}
+        return Solution.infeasible(instance, method, calc_time=plan_time, settings=settings, stats=stats)
+    if placement == AGENT_PLACEMENT:
         from armtable.planners.verify import path_working_time
 
         t = path_working_time(instance, plan.path)
@@ -198,7 +221,8 @@ def evaluate(
     computed once and every row and solution file reports its gap to it.
 
     Planners that place the goals themselves run once per decode with placement ``"agent"``
-    (and no ``improve``).
+    (and no ``improve``), and, if ``replaceable``, with each of ``placements`` too
+    (:func:`placements_of`).
     Baselines (planners without decoding choices) run with ``"greedy"`` only.
     """
     say = progress or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -208,7 +232,7 @@ def evaluate(
     jobs = []
     for planner in planners:
         for decode in [d for d in decodes if d in planner.decodes] or ["greedy"]:
-            for placement in (AGENT_PLACEMENT,) if planner.places else placements:
+            for placement in placements_of(planner, placements):
                 jobs.append((planner, decode, placement))
     total, done = len(jobs) * len(instances), 0
     try:
@@ -216,7 +240,7 @@ def evaluate(
             lower = instance_bound(instance) if bound else None
             for planner, decode, placement in jobs:
                 done += 1
-                better = None if planner.places else improve
+                better = None if placement == AGENT_PLACEMENT else improve
                 label = f"{planner.name}/{decode}{'+' + better if better else ''}/{placement}"
                 try:
                     solution = solve_with(planner, instance, placement=placement, decode=decode, samples=samples,
@@ -247,7 +271,7 @@ def evaluate(
                         row.working_time_s, row.solution = solution.working_time, f"solutions/{name}"
                         row.error = "; ".join(verdict.errors[:3])
                     else:
-                        row.error = "no collision-free placement of this order"
+                        row.error = solution.stats.get("failure") or "no collision-free placement of this order"
                 rows.append(row)
                 write_csv(out_csv, rows)
                 say(f"[{done}/{total}] {instance.name} (N={instance.n_goals}) {label}: "

@@ -18,7 +18,11 @@ DECODES = ("greedy", "sample")
 
 @dataclass
 class Plan:
-    """An agent's answer: ``order`` (N goal indices); ``path`` ``(N + 2, 7)`` (rad) if it placed the goals too."""
+    """An agent's answer: ``order`` (N goal indices); ``path`` ``(N + 2, 7)`` (rad) if it placed the goals too.
+
+    A planner that places but returns no path found no collision-free cycle (``order``: the goals
+    it reached; ``stats["failure"]``: why): every placement of it is infeasible.
+    """
 
     order: list[int]
     path: np.ndarray | None = None
@@ -30,8 +34,11 @@ class Planner(abc.ABC):
 
     #: Short name used in tables and file names.
     name: str = "planner"
-    #: True if :meth:`plan` returns the path too (no placement by a planner method).
+    #: True if :meth:`plan` returns the path too: its own placement, ``"agent"`` (no planner method).
     places: bool = False
+    #: For a planner that places: True if its order may also be placed by a planner method
+    #: (``--placement``), each such placement one more result beside its own path.
+    replaceable: bool = False
     #: The decodings that mean something for this planner (baselines are deterministic).
     decodes: tuple[str, ...] = ("greedy",)
 

@@ -21,10 +21,11 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         max_kicks: 50              #   but the seed) or gtsp (armtable.planners.methods.gtsp.GtspOptions)
       - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
         label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
-        placement: dm              #   clustered_lkh, matrix_lkh; optional: placement (a method of
-        decode: sample             #   Table II; default gm, "agent" for a TableAngle agent),
-        samples: 16                #   decode (greedy or sample), samples (default 16), improve
-        improve: 2opt              #   (2opt: 2-opt on the cheapest-move matrix before placement)
+        placement: dm              #   clustered_lkh, matrix_lkh, greedy_move; optional: placement (a
+        decode: sample             #   method of Table II; default gm, "agent" (its own path) for a
+        samples: 16                #   TableAngle agent and greedy_move), decode (greedy or sample),
+        improve: 2opt              #   samples (default 16), improve (2opt: 2-opt on the cheapest-move
+                                   #   matrix before placement; not with placement "agent")
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
 option field whose value differs from its default (:func:`armtable.planners.methods.registry.method_fields`).
@@ -233,7 +234,7 @@ def _file_instance(text: str, source: str, where: str, base: Path) -> InstanceRe
 
 def _parse_agent(a: Fields) -> MethodSpec:
     """An ``agent:`` entry; the checkpoint is loaded here, so a bad one fails before any run."""
-    from armtable.agents.evaluate import IMPROVEMENTS, resolve_placement
+    from armtable.agents.evaluate import AGENT_PLACEMENT, IMPROVEMENTS, resolve_placement
     from armtable.agents.policies import DECODES, resolve_planner
 
     spec = a.string("agent")
@@ -242,10 +243,11 @@ def _parse_agent(a: Fields) -> MethodSpec:
     except ValueError as exc:
         raise a.error("agent", str(exc)) from None
     options: dict[str, Any] = {}
+    placement = resolve_placement(planner, None)
     if "placement" in a.data:
         options["placement"] = a.string("placement")
         try:
-            resolve_placement(planner, options["placement"])
+            placement = resolve_placement(planner, options["placement"])
         except ValueError as exc:
             raise a.error("placement", str(exc)) from None
     if "decode" in a.data:
@@ -258,7 +260,7 @@ def _parse_agent(a: Fields) -> MethodSpec:
         options["improve"] = a.string("improve")
         if options["improve"] not in IMPROVEMENTS:
             raise a.error("improve", f"must be {' or '.join(IMPROVEMENTS)}, got {options['improve']!r}")
-        if planner.places:
+        if placement == AGENT_PLACEMENT:
             raise a.error("improve", f"{planner.name} places the goals itself: its order cannot be improved")
     return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options)
 

@@ -180,7 +180,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     e = subparsers.add_parser("evaluate", help="run agents and baselines on instances; verified solutions + CSV")
     e.add_argument("agents", nargs="+", help="run directories or checkpoint files of `armtable train`, or baselines:"
-                   " nearest_neighbour, clustered_lkh, matrix_lkh")
+                   " nearest_neighbour, clustered_lkh, matrix_lkh, greedy_move")
     e.add_argument("--instances", nargs="+", required=True,
                    help="instance JSON files, folders of them, or paper object names (obj1..obj6)")
     e.add_argument("--decode", nargs="+", choices=["greedy", "sample"], default=["greedy"],
@@ -188,7 +188,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument("--samples", type=integer(1, 10_000), default=16,
                    help="samples per instance for --decode sample (default 16)")
     e.add_argument("--placement", nargs="+", default=["gm"],
-                   help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1)")
+                   help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1); an agent that"
+                   " places the goals itself has a row of its own path (placement agent), and greedy_move's order"
+                   " is placed by these too")
     e.add_argument("--improve", choices=["2opt"], help="local search on each order before placement: 2-opt on the"
                    " cheapest-move matrix (not for agents that place the goals themselves)")
     e.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the sampled decoding and of LKH")
