@@ -13,7 +13,7 @@ from armtable.envs.reward import RewardFn, make_reward
 from armtable.envs.viewer import CellViewer
 from armtable.planners.search import move_cost
 
-__all__ = ["GoalOrderingEnv"]
+__all__ = ["GoalOrderingEnv", "greedy_move_action"]
 
 
 class GoalOrderingEnv(ArmTableEnv):
@@ -54,6 +54,8 @@ class GoalOrderingEnv(ArmTableEnv):
     | ``action_mask`` | (M,) | the action mask as 0/1 |
 
     Bounds come from the generator's cell; an instance with another cell is clipped into them.
+    The move times unclipped, in float64: :attr:`GoalOrderingEnv.move_times`; the ``greedy_move``
+    baseline plays by them (:func:`greedy_move_action`).
 
     ## Rewards
 
@@ -168,6 +170,16 @@ class GoalOrderingEnv(ArmTableEnv):
         self._allowed = np.zeros(self.max_goals, dtype=bool)
         self._allowed[:n] = self._near_vertex >= 0
 
+    @property
+    def move_times(self) -> np.ndarray:
+        """``(N,)`` float64: the time (s) of the oracle's move to each goal now, inf where none is allowed.
+
+        The exact values behind the observation's float32 ``move_time``; all inf once the
+        episode has ended. ``RuntimeError`` before :meth:`reset`.
+        """
+        allowed = self.action_masks()[: self.state.n_goals]
+        return np.where(allowed, self._near_time, np.inf)
+
     def _begin(self, options: dict[str, Any]) -> None:
         self._refresh()
 
@@ -196,3 +208,22 @@ class GoalOrderingEnv(ArmTableEnv):
 
     def _settings(self) -> dict[str, Any]:
         return {"reward": self.reward_fn.name, "table_step_deg": 5.0, "placement": "gm"}
+
+
+def greedy_move_action(env: Any) -> int:
+    """The ``greedy_move`` baseline as a policy of ``GoalOrdering-v0`` (``env`` may be wrapped).
+
+    The allowed goal whose move is the quickest, by the env's own move times
+    (:attr:`GoalOrderingEnv.move_times`, GM's rule over the goal's configurations), ties to the
+    lowest index: an episode played by it is :class:`armtable.agents.baselines.GreedyMoveOrder`'s plan
+    (same collision mode). The observation gives nearly the same rule,
+    ``argmax(where(action_mask, -move_time, -inf))``, up to its float32 rounding of near ties.
+    ``ValueError`` if no action is allowed (the episode has ended).
+    """
+    base = env.unwrapped
+    if not isinstance(base, GoalOrderingEnv):
+        raise TypeError(f"greedy_move_action needs a GoalOrdering-v0 env, got {type(base).__name__}")
+    times = base.move_times
+    if not np.isfinite(times).any():
+        raise ValueError("greedy_move_action: no allowed action (the episode has ended)")
+    return int(np.argmin(times))
