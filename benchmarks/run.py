@@ -206,27 +206,110 @@ def bench_pipelines(args: argparse.Namespace, report: Callable[..., None]) -> di
     return {"rows": rows}
 
 
+def _random_steps(env: Any, seconds: float, seed: int = 0) -> float:
+    """Steps/s of random masked actions on ``env`` (a single env or a vector env), resets included."""
+    rng = np.random.default_rng(seed)
+    vector = hasattr(env, "num_envs")
+    _, info = env.reset(seed=seed)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        if vector:
+            masks = env.action_masks()
+            masks[~masks.any(axis=1)] = True  # an autoreset step ignores the action
+            env.step(np.array([rng.choice(np.flatnonzero(m)) for m in masks]))
+            steps += env.num_envs
+            continue
+        mask = info["action_mask"].astype(bool)
+        _, _, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(mask))) if mask.any() else 0)
+        steps += 1
+        if terminated or truncated:
+            _, info = env.reset()
+    return steps / (time.perf_counter() - start)
+
+
 def bench_envs(args: argparse.Namespace, report: Callable[..., None], **env_kwargs: Any) -> dict[str, Any]:
+    """Steps/s at the paper's sizes (N = 25..75), one numba thread, as ratios to CartPole-v1 of the same run.
+
+    Warmed: a pool of 16 instances, stepped once through before timing (their graphs and
+    verdicts cached); fresh: a new instance at every reset. With ``env_kwargs`` (the ``modes``
+    section) only the v0 ids are timed, on a warmed pool, as before.
+    """
     import gymnasium as gym
+    import numba
 
     import armtable.envs  # noqa: F401  (registers the ids)
+    from armtable.envs.generator import RandomInstanceGenerator
 
-    out = {}
-    for env_id in ("armtable/GoalOrdering-v0", "armtable/TableAngle-v0"):
-        env = gym.make(env_id, **env_kwargs)
-        rng = np.random.default_rng(0)
-        _, info = env.reset(seed=0)
-        steps, start = 0, time.perf_counter()
-        while time.perf_counter() - start < (5 if args.quick else 20):
-            mask = info["action_mask"].astype(bool)
-            _, _, terminated, truncated, info = env.step(int(rng.choice(np.flatnonzero(mask))))
-            steps += 1
-            if terminated or truncated:
-                _, info = env.reset()
-        rate = steps / (time.perf_counter() - start)
-        out[env_id] = rate
-        print(f"  envs {env_id} {env_kwargs}: {rate:.1f} steps/s (random masked actions, resets included)")
+    numba.set_num_threads(1)
+    seconds = 5 if args.quick else 20
+    cartpole = _random_cartpole(seconds)
+    out: dict[str, Any] = {"CartPole-v1": cartpole}
+    print(f"  envs CartPole-v1: {cartpole:.0f} steps/s")
+    if env_kwargs:
+        ids = [("armtable/GoalOrdering-v0", "warmed"), ("armtable/TableAngle-v0", "warmed")]
+    else:
+        ids = [(f"armtable/{name}-{v}", pool) for name in ("GoalOrdering", "TableAngle") for v in ("v1", "v0")
+               for pool in ("warmed", "fresh") if not (name == "TableAngle" and pool == "fresh")]  # fmt: skip
+    for env_id, pool in ids:
+        gen = RandomInstanceGenerator((25, 75), pool_size=16 if pool == "warmed" else None, pool_seed=1)
+        env = gym.make(env_id, generator=gen, **env_kwargs)
+        if pool == "warmed":
+            _random_steps(env, 10 if args.quick else 60)  # visit the pool once
+        rate = _random_steps(env, seconds)
+        out[f"{env_id} {pool}"] = rate
+        print(f"  envs {env_id} ({pool}) {env_kwargs}: {rate:.1f} steps/s = CartPole / {cartpole / rate:.0f}")
+        if not env_kwargs:
+            report(f"{env_id} {pool} steps/s", rate, cartpole, "CartPole-v1, steps/s")
+    if not env_kwargs:
+        for k in (8,):
+            gen = RandomInstanceGenerator((25, 75), pool_size=16, pool_seed=1)
+            vec = gym.make_vec("armtable/GoalOrdering-v1", num_envs=k, vectorization_mode="vector_entry_point",
+                               generator=gen)  # fmt: skip
+            _random_steps(vec, 10 if args.quick else 60)
+            rate = _random_steps(vec, seconds)
+            out[f"vector GoalOrdering-v1 x{k} warmed"] = rate
+            print(f"  envs vector GoalOrdering-v1 x{k} (warmed, one core): {rate:.1f} steps/s "
+                  f"= CartPole / {cartpole / rate:.0f}")  # fmt: skip
+            report(f"vector GoalOrdering-v1 x{k} steps/s", rate, cartpole, "CartPole-v1, steps/s")
+        out["maskable_ppo"] = _ppo_rates(2048 if args.quick else 8192)
     return out
+
+
+def _random_cartpole(seconds: float) -> float:
+    import gymnasium as gym
+
+    env = gym.make("CartPole-v1")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        _, _, terminated, truncated, _ = env.step(int(rng.integers(2)))
+        steps += 1
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def _ppo_rates(timesteps: int) -> dict[str, float]:
+    """MaskablePPO ``learn()`` steps/s on GoalOrdering-v1 (N = 25..75, warmed pool of 16): one env, and 8 in one."""
+    import gymnasium as gym
+    from sb3_contrib import MaskablePPO
+
+    from armtable.envs.generator import RandomInstanceGenerator
+
+    rates = {}
+    for k in (1, 8):
+        gen = RandomInstanceGenerator((25, 75), pool_size=16, pool_seed=1)
+        vec = gym.make_vec("armtable/GoalOrdering-v1", num_envs=k, vectorization_mode="vector_entry_point",
+                           generator=gen)  # fmt: skip
+        _random_steps(vec, 30)  # warm the pool
+        model = MaskablePPO("MultiInputPolicy", vec.to_sb3(), n_steps=max(64, 512 // k), batch_size=64, seed=0,
+                            device="cpu")  # fmt: skip
+        start = time.perf_counter()
+        model.learn(timesteps)
+        rates[f"x{k}"] = model.num_timesteps / (time.perf_counter() - start)
+        print(f"  envs MaskablePPO learn on GoalOrdering-v1 x{k}: {rates[f'x{k}']:.1f} steps/s")
+    return rates
 
 
 def bench_moves(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:

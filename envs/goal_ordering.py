@@ -207,6 +207,11 @@ class GoalOrderingEnv(ArmTableEnv):
         allowed = self.action_masks()[: self.state.n_goals]
         return np.where(allowed, self._near_time, np.inf)
 
+    @property
+    def move_checked(self) -> np.ndarray:
+        """``(N,)`` bool: where :attr:`move_times` is the exact collision-free time (v0: every allowed goal)."""
+        return self._near_vertex[: self.state.n_goals] >= 0
+
     def _begin(self, options: dict[str, Any]) -> None:
         self._blocked, self._tried = None, {}
         self._refresh()
@@ -259,19 +264,35 @@ class GoalOrderingEnv(ArmTableEnv):
 
 
 def greedy_move_action(env: Any) -> int:
-    """The ``greedy_move`` baseline as a policy of ``GoalOrdering-v0`` (``env`` may be wrapped).
+    """The ``greedy_move`` baseline as a policy of ``GoalOrdering-v1`` or ``-v0`` (``env`` may be wrapped).
 
     The allowed goal whose move is the quickest, by the env's own move times
     (:attr:`GoalOrderingEnv.move_times`, GM's rule over the goal's configurations), ties to the
     lowest index: an episode played by it is :class:`armtable.agents.baselines.GreedyMoveOrder`'s plan
     (same collision mode). The observation gives nearly the same rule,
     ``argmax(where(action_mask, -move_time, -inf))``, up to its float32 rounding of near ties.
-    ``ValueError`` if no action is allowed (the episode has ended).
+    On v1, whose unchecked move times are lower bounds, goals are checked best-first by their
+    bound until no unchecked bound is below the best exact time (the oracle's cache, not the
+    episode's observation, learns the checks). ``ValueError`` if no action is allowed.
     """
     base = env.unwrapped
     if not isinstance(base, GoalOrderingEnv):
-        raise TypeError(f"greedy_move_action needs a GoalOrdering-v0 env, got {type(base).__name__}")
+        raise TypeError(f"greedy_move_action needs a GoalOrdering env, got {type(base).__name__}")
     times = base.move_times
     if not np.isfinite(times).any():
         raise ValueError("greedy_move_action: no allowed action (the episode has ended)")
-    return int(np.argmin(times))
+    if base.checks == "eager":
+        return int(np.argmin(times))
+    st, exact = base.state, np.full(len(times), np.inf)
+    known = base.move_checked
+    exact[known] = times[known]
+    last = int((~st.visited).sum()) == 1
+    for g in np.lexsort((np.arange(len(times)), times)):  # by bound, ties by index
+        if not np.isfinite(times[g]) or times[g] > exact.min():
+            break
+        if not known[g]:
+            _, t = base.oracle.nearest(st.position, [int(g)], home_check=last)
+            exact[g] = t[0]
+    if not np.isfinite(exact).any():  # every allowed goal is blocked: any of them finds that out
+        return int(np.argmin(times))
+    return int(np.argmin(exact))

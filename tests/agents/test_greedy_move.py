@@ -93,16 +93,16 @@ def test_its_solution_verifies_and_dm_on_its_order_is_never_worse(instance):
     assert verify_solution(instance, dm.to_dict()).valid
 
 
-@pytest.mark.parametrize("collision", ["certified", "sampled"])
-def test_playing_greedy_move_in_the_env_gives_the_baselines_order_and_t(instance, collision):
-    env = gym.make("armtable/GoalOrdering-v0", reward="greedy", collision=collision,
+@pytest.mark.parametrize(("version", "collision"), [("v0", "certified"), ("v0", "sampled"), ("v1", "certified")])
+def test_playing_greedy_move_in_the_env_gives_the_baselines_order_and_t(instance, version, collision):
+    env = gym.make(f"armtable/GoalOrdering-{version}", reward="greedy", collision=collision,
                    generator=FixedInstanceGenerator([instance]))  # fmt: skip
     obs, info = env.reset(seed=0, options={"instance": instance})
     done, ret = False, 0.0
     while not done:
         action = greedy_move_action(env)
-        # The observation's float32 move times give the same choice here.
-        assert action == int(np.argmax(np.where(info["action_mask"], -obs["move_time"], -np.inf)))
+        if version == "v0":  # the observation's float32 move times give the same choice here
+            assert action == int(np.argmax(np.where(info["action_mask"], -obs["move_time"], -np.inf)))
         obs, reward, done, truncated, info = env.step(action)
         ret += reward
         assert not truncated
