@@ -184,10 +184,10 @@ class Oracle:
         check is made. Cached per source (do not modify the array).
         """
         if source not in self._lower:
-            if not hasattr(self, "_all_q"):
-                self._all_q = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)])
+            if not hasattr(self, "_all_scaled"):  # every vertex of every goal, in seconds of each joint
+                self._all_scaled = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)]) / self._speed
                 self._starts = np.cumsum([0] + [len(self.graph.vertices(g)) for g in range(self.n_goals - 1)])
-            times = move_cost(self.configuration(*source), self._all_q, self._speed)
+            times = np.abs(self._all_scaled - self.configuration(*source) / self._speed).max(axis=1)
             self._remember(self._lower, source, np.minimum.reduceat(times, self._starts))
         return self._lower[source]
 
