@@ -1,17 +1,31 @@
 """Instances from a seed: the paper's six objects and random objects of any size.
 
-Goals lie on the 4 side faces and the top of the workpiece box, ``offset`` (10 mm) outside the
+Goals lie on the 4 side faces and the top of the workpiece box, ``standoff`` (10 mm) outside the
 face, the tool approaching along the inward normal. On a side face the tool's x axis points
 down (world -z), on the top face along the workpiece's x axis; with ``random_spin`` it is
 turned by a random angle about the approach axis instead. A goal is kept only if the arm reaches
 it without collision at some table angle of a 5-degree grid, so every emitted goal is reachable.
 Every random draw comes from a ``numpy.random.Generator`` seeded by the caller.
+
+Broader objects (all optional; the defaults are the paper's distribution, drawn exactly as before):
+
+- ``face_weights``: goals per face in proportion to weights, by a deterministic apportionment
+  (:func:`apportion`, largest remainders; no random draw), e.g. ``{"top": 4, "+x": 1, "-x": 1}``;
+- ``standoff``: a fixed distance outside the face (m) or a range ``(low, high)``, drawn uniformly
+  per goal;
+- ``random_spin``: the tool's spin about its approach axis drawn uniformly in [-pi, pi).
+
+An instance drawn from anything but the paper's distribution records it in
+:attr:`~armtable.planners.problem.instance.Instance.distribution`
+(:func:`describe_distribution`, e.g. ``"faces=top:4,+x:1,-x:1;spin=random;standoff=0.005-0.02"``).
 """
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +38,19 @@ from armtable.planners.problem.candidates import goal_candidates, table_angles
 from armtable.planners.problem.instance import FACES, MAX_GOALS, Goal, Instance, load_instance
 
 __all__ = [
+    "DEFAULT_STANDOFF",
     "MAX_GOALS",
     "MAX_SEED",
     "PAPER_OBJECTS",
+    "STANDOFF_RANGE",
+    "apportion",
+    "check_face_weights",
+    "check_standoff",
+    "describe_distribution",
     "face_goal_rotation",
     "home_configuration",
     "paper_instance",
+    "parse_face_weights",
     "random_instance",
     "resolve_instance",
 ]
@@ -46,6 +67,11 @@ PAPER_OBJECTS: dict[str, tuple[int, int]] = {
     "obj5": (75, 105),
     "obj6": (75, 106),
 }
+
+#: The paper's standoff: a goal lies this far outside its face (m).
+DEFAULT_STANDOFF = 0.010
+#: Standoffs a generator takes (m): 1 mm to 20 cm outside the face.
+STANDOFF_RANGE = (0.001, 0.2)
 
 _NORMALS = {
     "top": np.array([0.0, 0.0, 1.0]),
@@ -83,22 +109,138 @@ def home_configuration(cell: Cell) -> np.ndarray:
     return q[np.argmin(np.linalg.norm(q[:, 1:], axis=1))]
 
 
+def check_face_weights(face_weights: Mapping[str, float]) -> dict[str, float]:
+    """``face_weights`` checked: known faces (:data:`FACES`), finite numbers ``>= 0``, not all 0.
+
+    Returns them as floats in the order of :data:`FACES` (a face left out has weight 0);
+    ``ValueError`` names the first problem.
+    """
+    if not isinstance(face_weights, Mapping):
+        raise ValueError(f"face weights must be a mapping face -> weight, got {type(face_weights).__name__}")
+    unknown = [f for f in face_weights if f not in FACES]
+    if unknown:
+        raise ValueError(f"unknown face {str(unknown[0])[:20]!r}; known: {', '.join(FACES)}")
+    weights = {}
+    for face in FACES:
+        w = face_weights.get(face, 0.0)
+        if isinstance(w, bool) or not isinstance(w, int | float | np.integer | np.floating):
+            raise ValueError(f"face {face}: weight must be a number, got {str(w)[:20]!r}")
+        try:
+            w = float(w)
+        except OverflowError:
+            raise ValueError(f"face {face}: weight too large") from None
+        if not math.isfinite(w) or w < 0:
+            raise ValueError(f"face {face}: weight must be a finite number >= 0, got {w:g}")
+        weights[face] = w
+    if not any(weights.values()):
+        raise ValueError("face weights are all 0: at least one face needs a weight > 0")
+    return weights
+
+
+def parse_face_weights(text: str) -> dict[str, float]:
+    """Face weights from ``"top=4,+x=1,-x=1"`` (face ``=`` weight, comma-separated; no face twice).
+
+    Checked by :func:`check_face_weights`; ``ValueError`` names the first problem.
+    """
+    weights: dict[str, float] = {}
+    for part in text.split(","):
+        face, sep, value = part.strip().partition("=")
+        face, value = face.strip(), value.strip()
+        if not sep or not face:
+            raise ValueError(f"expected FACE=WEIGHT, got {part.strip()[:30]!r}")
+        if face not in FACES:
+            raise ValueError(f"unknown face {face[:20]!r}; known: {', '.join(FACES)}")
+        if face in weights:
+            raise ValueError(f"face {face} given twice")
+        try:
+            weights[face] = float(value)
+        except ValueError:
+            raise ValueError(f"face {face}: expected a number, got {value[:30]!r}") from None
+    return check_face_weights(weights)
+
+
+def check_standoff(standoff: float | Sequence[float]) -> tuple[float, float]:
+    """``standoff`` (m) as a range ``(low, high)``: a number is the fixed ``(x, x)``.
+
+    Both ends finite and within :data:`STANDOFF_RANGE`, ``low <= high``; else ``ValueError``.
+    """
+    if isinstance(standoff, int | float | np.integer | np.floating) and not isinstance(standoff, bool):
+        pair = (standoff, standoff)
+    elif isinstance(standoff, Sequence) and not isinstance(standoff, str) and len(standoff) == 2:
+        pair = tuple(standoff)
+    else:
+        raise ValueError(f"standoff must be a number or a pair (low, high) in m, got {str(standoff)[:40]!r}")
+    lo_ok, hi_ok = STANDOFF_RANGE
+    out = []
+    for x in pair:
+        if isinstance(x, bool) or not isinstance(x, int | float | np.integer | np.floating):
+            raise ValueError(f"standoff must be numbers (m), got {str(x)[:20]!r}")
+        x = float(x)
+        if not (math.isfinite(x) and lo_ok <= x <= hi_ok):
+            raise ValueError(f"standoff must be in [{lo_ok:g}, {hi_ok:g}] m, got {x:g}")
+        out.append(x)
+    if out[0] > out[1]:
+        raise ValueError(f"standoff range must have low <= high, got ({out[0]:g}, {out[1]:g})")
+    return out[0], out[1]
+
+
+def apportion(n: int, weights: Sequence[float]) -> list[int]:
+    """``n`` items split in proportion to ``weights`` by largest remainders (Hamilton's method).
+
+    Each share gets ``floor(n * w / sum(w))``; the items left over go one each to the largest
+    fractional parts, ties to the earlier share. Exact (rational arithmetic), deterministic, no
+    random draw; a weight of 0 gets 0, and every share is within 1 of its exact quota
+    ``n * w / sum(w)``. Equal weights give the even split, the first ``n % k`` shares one more.
+    """
+    exact = [Fraction(w) for w in weights]
+    total = sum(exact)
+    if n < 0 or total <= 0 or any(w < 0 for w in exact):
+        raise ValueError(f"apportion needs n >= 0 and weights >= 0 with a positive sum, got {n}, {list(weights)}")
+    quotas = [n * w / total for w in exact]
+    shares = [math.floor(q) for q in quotas]
+    left = n - sum(shares)
+    by_remainder = sorted(range(len(quotas)), key=lambda i: (-(quotas[i] - shares[i]), i))
+    for i in by_remainder[:left]:
+        shares[i] += 1
+    return shares
+
+
+def describe_distribution(
+    face_weights: Mapping[str, float], *, random_spin: bool, standoff: tuple[float, float]
+) -> str:
+    """A short record of a goal distribution, e.g. ``"faces=top:4,+x:1;spin=random;standoff=0.005-0.02"``.
+
+    ``face_weights``: face -> weight (faces of weight 0 are left out); ``standoff``: ``(low, high)``
+    in m, written as one number if fixed. Numbers are written with 6 significant digits.
+    """
+    faces = ",".join(f"{f}:{w:g}" for f, w in face_weights.items() if w > 0)
+    low, high = standoff
+    span = f"{low:g}" if low == high else f"{low:g}-{high:g}"
+    return f"faces={faces};spin={'random' if random_spin else 'fixed'};standoff={span}"
+
+
 def _draw_face_goals(
     face: str,
     n: int,
     half: np.ndarray,
     height: float,
-    offset: float,
+    standoff: tuple[float, float],
     margin: float,
     rng: np.random.Generator,
     random_spin: bool,
 ) -> np.ndarray:
-    """``n`` random goal poses ``(n, 4, 4)`` on one face (workpiece bottom centre at the origin)."""
+    """``n`` random goal poses ``(n, 4, 4)`` on one face (workpiece bottom centre at the origin).
+
+    Draws u, v, then the spins (if ``random_spin``), then the standoffs (if a range), so a fixed
+    standoff draws exactly what the generator of armtable 0.3.0 drew.
+    """
     u = rng.uniform(-1.0, 1.0, size=n)
     v = rng.uniform(-1.0, 1.0, size=n)
     spin = rng.uniform(-np.pi, np.pi, size=n) if random_spin else np.zeros(n)
+    low, high = standoff
+    offset = rng.uniform(low, high, size=n) if low < high else np.full(n, low)
     if face == "top":
-        pos = np.column_stack([u * (half[0] - margin), v * (half[1] - margin), np.full(n, height + offset)])
+        pos = np.column_stack([u * (half[0] - margin), v * (half[1] - margin), height + offset])
     else:
         axis = 0 if face in ("+x", "-x") else 1
         sign = 1.0 if face[0] == "+" else -1.0
@@ -117,36 +259,74 @@ def random_instance(
     name: str = "random",
     cell: Cell | None = None,
     faces: Sequence[str] = FACES,
-    offset: float = 0.010,
+    face_weights: Mapping[str, float] | None = None,
+    standoff: float | tuple[float, float] = DEFAULT_STANDOFF,
+    offset: float | None = None,
     margin: float = 0.020,
     random_spin: bool = False,
     free_spin: bool = False,
     max_draws: int = 50,
 ) -> Instance:
-    """An instance with ``n_goals`` reachable goals spread as evenly as possible over ``faces``.
+    """An instance with ``n_goals`` reachable goals over the workpiece's faces.
+
+    Args:
+        n_goals: N, in ``[1, MAX_GOALS]``.
+        rng: every random draw comes from it.
+        faces: without ``face_weights``, the faces the goals are spread over as evenly as
+            possible (in this order, the first ``N % len(faces)`` one goal more).
+        face_weights: face -> weight (:func:`check_face_weights`; faces left out get 0): goals
+            per face by :func:`apportion` of N over the weights, faces in the order of
+            :data:`FACES`; a face of weight 0 gets none. Not together with ``faces``.
+        standoff: how far outside its face a goal lies (m): a number, or ``(low, high)``
+            drawn uniformly per goal; within :data:`STANDOFF_RANGE`. Default 10 mm.
+        offset: the old name of a fixed ``standoff`` (m); not together with ``standoff``.
+        margin: goals keep this far (m) from the face's edges.
+        random_spin: the tool's spin about its approach axis drawn uniformly in [-pi, pi)
+            (else: x axis down on the side faces, along the workpiece's x on top).
+        free_spin: mark every goal free to turn about its approach axis.
+        max_draws: batches drawn per face before giving up.
 
     Goals are drawn face by face from ``rng``; unreachable ones are dropped and redrawn (at most
-    ``max_draws`` batches per face, else ``ValueError``). With ``free_spin`` every goal is
-    marked free to turn about its approach axis.
+    ``max_draws`` batches per face, else ``ValueError``). The defaults draw exactly what
+    armtable 0.3.0 drew. ``Instance.distribution`` is :func:`describe_distribution` of the
+    distribution, or None for the default one (all five faces evenly, fixed spin, 10 mm).
     """
     if not 1 <= n_goals <= MAX_GOALS:
         raise ValueError(f"n_goals must be in [1, {MAX_GOALS}], got {n_goals}")
+    if offset is not None:
+        if standoff != DEFAULT_STANDOFF:
+            raise ValueError("give standoff or offset (its old name), not both")
+        standoff = offset
+    span = check_standoff(standoff)
+    if face_weights is not None:
+        if tuple(faces) != FACES:
+            raise ValueError("give faces or face_weights, not both")
+        weights = check_face_weights(face_weights)
+    else:
+        unknown = [f for f in faces if f not in FACES]
+        if unknown or not faces or len(set(faces)) != len(faces):
+            raise ValueError(f"faces must be distinct faces of {list(FACES)}, got {list(faces)}")
+        weights = dict.fromkeys(faces, 1.0)
+    face_list = list(weights)
+    per_face = apportion(n_goals, list(weights.values()))
+    default = face_list == list(FACES) and len(set(weights.values())) == 1 and not random_spin
+    distribution = None if default and span == (DEFAULT_STANDOFF,) * 2 else describe_distribution(
+        weights, random_spin=random_spin, standoff=span)  # fmt: skip
     cell = cell or default_cell()
     workpiece = cell.workpiece_box()
     half = 0.5 * np.asarray(workpiece.size)
     bottom = workpiece.center[2] - half[2]
     height = float(2 * half[2])
     angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(5.0))
-    per_face = [n_goals // len(faces) + (i < n_goals % len(faces)) for i in range(len(faces))]
     width = max(2, len(str(n_goals)))
     goals: list[Goal] = []
-    for face, wanted in zip(faces, per_face, strict=True):
+    for face, wanted in zip(face_list, per_face, strict=True):
         kept: list[np.ndarray] = []
         for _ in range(max_draws):
             if len(kept) >= wanted:
                 break
             batch = max(2 * (wanted - len(kept)), 4)
-            poses = _draw_face_goals(face, batch, half, height, offset, margin, rng, random_spin)
+            poses = _draw_face_goals(face, batch, half, height, span, margin, rng, random_spin)
             poses[:, :3, 3] += [workpiece.center[0], workpiece.center[1], bottom]
             reachable = goal_candidates(cell, poses, angles).valid.any(axis=(1, 2))
             kept.extend(poses[i] for i in np.flatnonzero(reachable))
@@ -163,7 +343,8 @@ def random_instance(
                 )
             )
     home = home_configuration(cell)
-    return Instance(name=name, cell=cell, home=tuple(float(x) for x in home), goals=tuple(goals))
+    return Instance(name=name, cell=cell, home=tuple(float(x) for x in home), goals=tuple(goals),
+                    distribution=distribution)  # fmt: skip
 
 
 def paper_instance(

@@ -12,8 +12,10 @@ Format ``armtable-instance/1`` (SI units: metres, radians)::
          "position": [x, y, z],           # TCP position in the workpiece frame ("object"), m
          "rotation": [[3x3]],             # columns: tool x, y, z axes in the object frame;
          "free_spin": false}              # z is the approach direction, into the face;
-      ]                                   # free_spin (optional): any turn about z will do
-    }
+      ],                                  # free_spin (optional): any turn about z will do
+      "distribution": "faces=top:4,+x:1;spin=random;standoff=0.005-0.02"
+    }                                     # optional: what the goals were drawn from (<= 200
+                                          # printable characters); absent: unknown or the default
 
 Every number is checked before any work is sized from it: finite, and within sane magnitudes
 (:data:`MAX_LENGTH` for lengths and positions, :data:`MAX_ANGLE` for angles and joint limits,
@@ -52,6 +54,7 @@ __all__ = [
     "INSTANCE_FORMAT",
     "MAX_ANGLE",
     "MAX_GOALS",
+    "MAX_LABEL",
     "MAX_LENGTH",
     "SPEED_RANGE",
     "Goal",
@@ -73,6 +76,8 @@ MAX_LENGTH = 100.0
 MAX_ANGLE = 4.0 * math.pi
 #: Joint and table speeds (rad/s) an instance may hold.
 SPEED_RANGE = (1e-3, 1e3)
+#: Longest name or distribution record (characters).
+MAX_LABEL = 200
 #: Largest entry of a rotation matrix (a little above 1 for rounding).
 _MAX_ROTATION_ENTRY = 1.0 + 1e-6
 
@@ -98,12 +103,18 @@ class Goal:
 
 @dataclass(frozen=True)
 class Instance:
-    """A planning problem: cell, home configuration ``(7,)`` (rad, table first), goals."""
+    """A planning problem: cell, home configuration ``(7,)`` (rad, table first), goals.
+
+    ``distribution`` is a short record of what the goals were drawn from (written by
+    :func:`armtable.planners.problem.generator.random_instance`, e.g.
+    ``"faces=top:4,+x:1;spin=random;standoff=0.005-0.02"``); None if unknown or the paper's default.
+    """
 
     name: str
     cell: Cell
     home: tuple[float, ...]
     goals: tuple[Goal, ...]
+    distribution: str | None = None
 
     @property
     def n_goals(self) -> int:
@@ -148,7 +159,7 @@ class Instance:
                 | ({"free_spin": True} if g.free_spin else {})
                 for g in self.goals
             ],
-        }
+        } | ({"distribution": self.distribution} if self.distribution is not None else {})
 
     @staticmethod
     def from_dict(data: Any, source: str = "<instance>") -> Instance:
@@ -356,14 +367,21 @@ def _inside_box(point: np.ndarray, box: Box) -> bool:
     return bool(np.all(np.abs(point - np.asarray(box.center)) < 0.5 * np.asarray(box.size)))
 
 
+def _label(f: _Fields, key: str) -> str:
+    """A non-empty string of at most :data:`MAX_LABEL` printable characters."""
+    value = f.string(key)
+    if len(value) > MAX_LABEL or not value.isprintable():
+        raise f.error(key, f"expected at most {MAX_LABEL} printable characters, got {_short(value)}")
+    return value
+
+
 def _parse_instance(data: Any, source: str) -> Instance:
     f = _Fields(data, source, "")
     fmt = f.raw("format")
     if fmt != INSTANCE_FORMAT:
         raise f.error("format", f"unknown format {_short(fmt)}, expected {INSTANCE_FORMAT!r}")
-    name = f.string("name")
-    if len(name) > 200 or not name.isprintable():
-        raise f.error("name", f"expected at most 200 printable characters, got {_short(name)}")
+    name = _label(f, "name")
+    distribution = _label(f, "distribution") if f.data.get("distribution") is not None else None
     cell = _parse_cell(f, "cell")
     home = f.array("home", (7,), bound=MAX_ANGLE)
     lo, hi = cell.lower, cell.upper
@@ -395,4 +413,4 @@ def _parse_instance(data: Any, source: str) -> Instance:
         raise f.error("goals", "no goals")
     if len(goals) > MAX_GOALS:
         raise f.error("goals", f"{len(goals)} goals; at most {MAX_GOALS}")
-    return Instance(name=name, cell=cell, home=tuple(home), goals=tuple(goals))
+    return Instance(name=name, cell=cell, home=tuple(home), goals=tuple(goals), distribution=distribution)
