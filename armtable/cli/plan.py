@@ -16,7 +16,8 @@ from pathlib import Path
 from armtable.cli.args import MAX_GOALS, MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.cell.moves import MAX_MARGIN
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
-from armtable.planners.problem.generator import resolve_instance
+from armtable.planners.problem.generator import DEFAULT_STANDOFF, STANDOFF_RANGE, resolve_instance
+from armtable.planners.problem.instance import FACES
 
 __all__ = ["register", "stderr_progress"]
 
@@ -29,10 +30,14 @@ def stderr_progress(message: str) -> None:
 def _cmd_generate(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
+    from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, parse_face_weights, random_instance
     from armtable.planners.problem.instance import save_instance
 
+    where = "<command line>"
     if args.kind == "paper":
+        for flag, value in (("--face-weights", args.face_weights), ("--standoff", args.standoff)):
+            if value is not None:
+                raise InputError(where, flag, "only for 'generate random' (the paper's objects are fixed)")
         out = Path(args.out)
         if out.suffix == ".json":
             raise InputError(out, "--out", "for 'generate paper' give a folder, not a .json file")
@@ -45,9 +50,19 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     goals = args.goals or []
     if len(goals) not in (1, 2) or min(goals) < 1 or goals[0] > goals[-1]:
         reason = "'generate random' needs --goals N or --goals LOW HIGH with 1 <= LOW <= HIGH"
-        raise InputError("<command line>", "--goals", reason)
+        raise InputError(where, "--goals", reason)
     if args.count > 1 and args.name:
-        raise InputError("<command line>", "--name", "give no --name with --count > 1 (names carry N and seed)")
+        raise InputError(where, "--name", "give no --name with --count > 1 (names carry N and seed)")
+    distribution = {"random_spin": args.random_spin, "free_spin": args.free_spin}
+    if args.face_weights is not None:
+        try:
+            distribution["face_weights"] = parse_face_weights(args.face_weights)
+        except ValueError as exc:
+            raise InputError(where, "--face-weights", str(exc)) from None
+    if args.standoff is not None:
+        if args.standoff[0] > args.standoff[1]:
+            raise InputError(where, "--standoff", f"LOW {args.standoff[0]:g} m exceeds HIGH {args.standoff[1]:g} m")
+        distribution["standoff"] = tuple(args.standoff)
     out = Path(args.out)
     if args.count > 1 and out.suffix == ".json":
         raise InputError(out, "--out", "with --count > 1 give a folder, not a .json file")
@@ -62,9 +77,11 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         name = args.name or f"random_n{n}_s{seed}"
         rng = np.random.default_rng(seed)
         try:
-            instance = random_instance(n, rng, name=name, random_spin=args.random_spin, free_spin=args.free_spin)
+            instance = random_instance(n, rng, name=name, **distribution)
         except ValueError as exc:  # goals the arm cannot reach on a face
-            raise InputError("<command line>", "--goals", str(exc)) from None
+            given = [key for key in ("face_weights", "standoff") if key in distribution]
+            flags = ["--goals", *(f"--{key.replace('_', '-')}" for key in given)]
+            raise InputError(where, "/".join(flags), str(exc)) from None
         path = save_instance(instance, out / f"{name}.json" if out.is_dir() or not out.suffix else out)
         print(f"{path}  N={instance.n_goals}", file=sys.stderr)
     return 0
@@ -263,6 +280,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="objects to write (random; seeds SEED..SEED+COUNT-1)")
     g.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the (first) random object (default 0)")
     g.add_argument("--name", help="instance name (random; default random_n<N>_s<seed>)")
+    g.add_argument("--face-weights", metavar="FACE=W,...",
+                   help="random: goals per face in proportion to weights, e.g. top=4,+x=1,-x=1 (faces "
+                        f"{', '.join(FACES)}; left out: 0); one argument: write --face-weights=-x=2,... when it "
+                        "starts with a dash")  # fmt: skip
+    g.add_argument("--standoff", type=real(*STANDOFF_RANGE), nargs=2, metavar=("LOW", "HIGH"),
+                   help=f"random: each goal this far outside its face, drawn uniformly in [LOW, HIGH] m "
+                        f"(each in [{STANDOFF_RANGE[0]:g}, {STANDOFF_RANGE[1]:g}]; default fixed "
+                        f"{DEFAULT_STANDOFF:g})")  # fmt: skip
     g.add_argument("--random-spin", action="store_true", help="random tool spin about each approach axis")
     g.add_argument("--free-spin", action="store_true", help="mark every goal free to turn about its approach axis")
     g.set_defaults(func=_cmd_generate)
