@@ -23,7 +23,7 @@ Gymnasium's ``AsyncVectorEnv`` pass ``vector_kwargs={"context": "forkserver"}`` 
 The pieces, one concern per module:
 
 - :mod:`armtable.envs.types` - episode state, observation bounds;
-- :mod:`armtable.envs.generator` - instance generators (random, pooled, fixed) and goal orders;
+- :mod:`armtable.envs.generator` - instance generators (random, pooled, fixed, mixtures) and goal orders;
 - :mod:`armtable.envs.oracle` - the per-instance planner queries, cached;
 - :mod:`armtable.envs.reward` - reward modes and the failure penalty;
 - :mod:`armtable.envs.viewer` - ``render()`` pictures and :func:`armtable.envs.viewer.animate_solution` GIFs;
