@@ -143,7 +143,12 @@ def solve_with(
 
 @dataclass
 class EvalRow:
-    """One line of the evaluation CSV (times in s)."""
+    """One line of the evaluation CSV (times in s).
+
+    ``distribution`` is the instance's :attr:`~armtable.planners.problem.instance.Instance.distribution`
+    record (what its goals were drawn from, e.g. ``"faces=top:4,+x:1;spin=fixed;standoff=0.01"``),
+    empty for the paper's default distribution or an instance that records none.
+    """
 
     planner: str
     decode: str
@@ -161,6 +166,7 @@ class EvalRow:
     lower_bound_s: float = float("nan")
     gap_to_lower_bound: float = float("nan")
     error: str = ""
+    distribution: str = ""
 
 
 def write_csv(path: str | Path, rows: Sequence[EvalRow]) -> None:
@@ -227,7 +233,8 @@ def evaluate(
                 nan = float("nan")
                 row = EvalRow(planner.name, decode, placement, better or "", instance.name, instance.n_goals,
                               feasible=False, verified=False, working_time_s=float("inf"), calc_time_s=nan,
-                              plan_time_s=nan, placement_time_s=nan, solution="", error=error)  # fmt: skip
+                              plan_time_s=nan, placement_time_s=nan, solution="", error=error,
+                              distribution=instance.distribution or "")  # fmt: skip
                 if solution is not None:
                     row.calc_time_s = solution.calc_time
                     row.plan_time_s = solution.stats["plan_time_s"]

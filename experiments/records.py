@@ -25,7 +25,8 @@ from typing import Any
 
 from armtable.planners.fileio import InputError, write_atomic
 
-__all__ = ["CSV_COLUMNS", "FINAL_STATUSES", "RECORD_FORMAT", "RunRecord", "read_results", "write_results"]
+__all__ = ["CSV_COLUMNS", "FINAL_STATUSES", "OPTIONAL_COLUMNS", "RECORD_FORMAT", "RunRecord", "read_results",
+           "write_results"]  # fmt: skip
 
 RECORD_FORMAT = "armtable-run/1"
 FINAL_STATUSES = frozenset({"ok", "invalid", "infeasible"})
@@ -33,8 +34,10 @@ _STATUSES = FINAL_STATUSES | {"error", "unavailable"}
 #: Columns of results.csv: the issue's ten first, then bookkeeping.
 CSV_COLUMNS = (
     "instance", "N", "method", "settings", "seed", "working_time_s", "calc_time_s", "orders_tried", "valid", "error",
-    "status", "orders_infeasible", "time_limit_reached", "run_id", "solution",
+    "status", "orders_infeasible", "time_limit_reached", "run_id", "solution", "distribution",
 )  # fmt: skip
+#: Columns that results.csv files written before them lack (read as empty).
+OPTIONAL_COLUMNS = frozenset({"distribution"})
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,8 @@ class RunRecord:
 
     ``method`` is the method entry's label; ``settings`` the method and SolverOptions fields;
     ``solution`` the solution file relative to the output folder; ``extra`` free-form details
-    (setup, search and verify times, collision checks, host, finish time).
+    (setup, search and verify times, collision checks, host, finish time); ``distribution`` the
+    instance's record of what its goals were drawn from (None: the default or unknown).
     """
 
     run_id: str
@@ -62,6 +66,7 @@ class RunRecord:
     error: str = ""
     solution: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    distribution: str | None = None
 
     def __post_init__(self) -> None:
         if self.status not in _STATUSES:
@@ -97,6 +102,7 @@ class RunRecord:
             "calc_time_s": self.calc_time_s, "orders_tried": self.orders_tried, "valid": self.valid,
             "error": self.error, "status": self.status, "orders_infeasible": self.orders_infeasible,
             "time_limit_reached": self.time_limit_reached, "run_id": self.run_id, "solution": self.solution,
+            "distribution": self.distribution,
         }  # fmt: skip
         return {k: _cell(v) for k, v in values.items()}
 
@@ -112,7 +118,7 @@ class RunRecord:
                 calc_time_s=p.real("calc_time_s"), orders_tried=p.integer("orders_tried", True),
                 orders_infeasible=p.integer("orders_infeasible", True),
                 time_limit_reached=p.boolean("time_limit_reached", True), error=row.get("error") or "",
-                solution=row.get("solution") or None,
+                solution=row.get("solution") or None, distribution=row.get("distribution") or None,
             )  # fmt: skip
         except ValueError as e:
             raise InputError(source, f"line {line}", str(e)) from None
@@ -196,7 +202,7 @@ def read_results(path: str | os.PathLike[str]) -> list[RunRecord]:
         raise InputError(path, "", "no such file (run `experiments run` first)")
     with path.open(newline="") as f:
         reader = csv.DictReader(f)
-        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
+        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or []) and c not in OPTIONAL_COLUMNS]
         if missing:
             raise InputError(path, "header", f"missing columns: {', '.join(missing)}")
         return [RunRecord.from_row(row, str(path), i) for i, row in enumerate(reader, start=2)]

@@ -100,6 +100,7 @@ def record_solution(
         "time_limit_reached": stats.get("time_limit_reached"),
     }
     extra = {**times, "collision_checks": stats.get("collision_checks"), **_where()}
+    common["distribution"] = instance.distribution
     head = (spec.run_id, instance.name, instance.n_goals, spec.label, spec.settings, spec.seed)
     if solution is None:
         reason = f"no collision-free path in {stats.get('orders_tried')} goal orders"

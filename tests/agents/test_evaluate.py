@@ -131,3 +131,21 @@ def test_two_opt_improvement_never_lengthens_the_matrix_tour_and_is_recorded(sma
     assert rows[0].improve == "2opt" and rows[0].working_time_s == pytest.approx(better.working_time)
     with pytest.raises(ValueError, match="improve must be one of"):
         solve_with(NearestNeighbourOrder(), instance, improve="3opt")
+
+
+def test_the_csv_has_each_instance_s_distribution_or_empty(small_instances, tmp_path):
+    import numpy as np
+
+    from armtable.planners.problem.generator import random_instance
+
+    broad = random_instance(5, np.random.default_rng(8100), name="broad", face_weights={"top": 4, "+x": 1},
+                            standoff=(0.005, 0.02))  # fmt: skip
+    rows = evaluate([NearestNeighbourOrder()], [small_instances[0], broad], tmp_path / "r.csv", bound=False,
+                    progress=lambda msg: None)  # fmt: skip
+    assert [r.distribution for r in rows] == ["", "faces=top:4,+x:1;spin=fixed;standoff=0.005-0.02"]
+    with (tmp_path / "r.csv").open() as f:
+        header = next(csv.reader(f))
+    assert header[-1] == "distribution" and header[:2] == ["planner", "decode"]
+    listed = list(csv.DictReader((tmp_path / "r.csv").open()))
+    assert [r["distribution"] for r in listed] == ["", "faces=top:4,+x:1;spin=fixed;standoff=0.005-0.02"]
+    assert all(r["verified"] == "True" for r in listed)

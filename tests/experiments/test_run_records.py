@@ -65,3 +65,31 @@ def test_record_status_and_validity_must_agree():
         RunRecord("x", "obj1", 25, "gm", {}, 0, "ok", False)
     with pytest.raises(ValueError):
         RunRecord.from_json({"format": "armtable-run/1", "run_id": "x"})
+
+
+def test_the_instance_s_distribution_is_a_column_and_old_results_files_still_read(solved, tmp_path):
+    import dataclasses
+    from pathlib import Path
+
+    from armtable.experiments.records import CSV_COLUMNS, read_results, write_results
+
+    spec, instance, solution = solved
+    broad = dataclasses.replace(instance, distribution="faces=top:4,+x:1;spin=random;standoff=0.005-0.02")
+    times = {"setup_time_s": 0.1, "search_time_s": 0.2}
+    record = record_solution(spec, broad, solution.to_dict(), solution.stats, times).record
+    plain = _record(solved, solution.to_dict())
+    assert record.distribution == broad.distribution and plain.distribution is None
+    assert RunRecord.from_json(record.to_json()) == record
+    assert CSV_COLUMNS[-1] == "distribution" and list(record.to_row()) == list(CSV_COLUMNS)
+    write_results(tmp_path / "results.csv", [record, plain])
+    back = read_results(tmp_path / "results.csv")
+    assert [r.distribution for r in back] == [broad.distribution, None]
+    # A results.csv of before the column (the published paper run) reads, every distribution None.
+    old = Path(__file__).parents[2] / "docs" / "results" / "paper" / "results.csv"
+    assert "distribution" not in old.read_text().splitlines()[0]
+    rows = read_results(old)
+    assert rows and all(r.distribution is None for r in rows)
+    # A record of before the field reads too.
+    data = plain.to_json()
+    del data["distribution"]
+    assert RunRecord.from_json(data) == plain
