@@ -273,7 +273,8 @@ def random_instance(
         n_goals: N, in ``[1, MAX_GOALS]``.
         rng: every random draw comes from it.
         faces: without ``face_weights``, the faces the goals are spread over as evenly as
-            possible (in this order, the first ``N % len(faces)`` one goal more).
+            possible (in this order, the first ``N % len(faces)`` one goal more; a face listed
+            twice gets two shares).
         face_weights: face -> weight (:func:`check_face_weights`; faces left out get 0): goals
             per face by :func:`apportion` of N over the weights, faces in the order of
             :data:`FACES`; a face of weight 0 gets none. Not together with ``faces``.
@@ -302,13 +303,12 @@ def random_instance(
         if tuple(faces) != FACES:
             raise ValueError("give faces or face_weights, not both")
         weights = check_face_weights(face_weights)
-    else:
-        unknown = [f for f in faces if f not in FACES]
-        if unknown or not faces or len(set(faces)) != len(faces):
-            raise ValueError(f"faces must be distinct faces of {list(FACES)}, got {list(faces)}")
-        weights = dict.fromkeys(faces, 1.0)
-    face_list = list(weights)
-    per_face = apportion(n_goals, list(weights.values()))
+        face_list, per_face = list(weights), apportion(n_goals, list(weights.values()))
+    else:  # a face listed twice gets two shares
+        if not faces or any(f not in FACES for f in faces):
+            raise ValueError(f"faces must be faces of {list(FACES)}, got {list(faces)}")
+        face_list, per_face = list(faces), apportion(n_goals, [1.0] * len(faces))
+        weights = {f: float(list(faces).count(f)) for f in dict.fromkeys(faces)}
     default = face_list == list(FACES) and len(set(weights.values())) == 1 and not random_spin
     distribution = None if default and span == (DEFAULT_STANDOFF,) * 2 else describe_distribution(
         weights, random_spin=random_spin, standoff=span)  # fmt: skip

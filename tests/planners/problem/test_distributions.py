@@ -93,6 +93,12 @@ def test_apportion_is_proportional_within_one_and_gives_zero_weights_nothing():
         assert all(s == 0 for s, x in zip(shares, w, strict=True) if x == 0)
 
 
+def test_a_face_listed_twice_gets_two_shares_as_before():
+    inst = random_instance(8, np.random.default_rng(17), faces=("top", "top", "+x", "-y"))
+    assert inst.faces() == ["top"] * 4 + ["+x"] * 2 + ["-y"] * 2
+    assert inst.distribution == "faces=top:2,+x:1,-y:1;spin=fixed;standoff=0.01"
+
+
 def test_face_weights_set_the_goals_per_face():
     inst = random_instance(20, np.random.default_rng(5), face_weights={"top": 4, "+x": 1, "-x": 0})
     assert Counter(inst.faces()) == {"top": 16, "+x": 4}
@@ -124,6 +130,7 @@ def test_standoff_range_is_drawn_per_goal_within_it():
         ({"face_weights": {"top": 0, "+x": 0.0}}, "all 0"),
         ({"face_weights": {"top": 1}, "faces": ("top",)}, "not both"),
         ({"faces": ("top", "side")}, "faces must be"),
+        ({"faces": ()}, "faces must be"),
         ({"standoff": (0.02, 0.01)}, "low <= high"),
         ({"standoff": (0.0, 0.01)}, r"\[0.001, 0.2\]"),
         ({"standoff": math.nan}, r"\[0.001, 0.2\]"),
