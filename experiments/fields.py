@@ -6,11 +6,10 @@ the field path written like ``methods[2].max_orders``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
-from armtable.planners.fileio import InputError
+from armtable.planners.fileio import InputError, json_number
 from armtable.planners.fileio import short_repr as _short
 
 __all__ = ["MAX_INTEGER", "MAX_NUMBER", "Fields"]
@@ -76,15 +75,10 @@ class Fields:
         return value
 
     def _finite(self, key: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(key, f"expected a number, got {_short(value)}")
         try:
-            value = float(value)
-        except OverflowError:
-            raise self.error(key, "number too large") from None
-        if not math.isfinite(value):
-            raise self.error(key, f"expected a finite number, got {value}")
-        return value
+            return json_number(value)
+        except ValueError as e:
+            raise self.error(key, str(e)) from None
 
     def integer(self, key: str, default: int | None, *, minimum: int = 0, maximum: int = MAX_INTEGER) -> int | None:
         value = self.data.get(key, default)

@@ -9,13 +9,14 @@ the field and the reason on one line.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "check_output_dir", "check_output_file", "exception_reason", "read_json", "short_repr",
-           "write_atomic", "write_json"]  # fmt: skip
+__all__ = ["InputError", "check_output_dir", "check_output_file", "exception_reason", "json_number", "read_json",
+           "short_repr", "write_atomic", "write_json"]  # fmt: skip
 
 
 class InputError(ValueError):
@@ -31,6 +32,23 @@ def short_repr(value: Any, limit: int = 40) -> str:
     """``repr(value)`` cut to ``limit`` characters: a damaged value quoted in a one-line message."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def json_number(value: Any) -> float:
+    """A JSON value as a finite float; ``ValueError`` with a one-line reason if it is not one.
+
+    Rejects true/false (JSON booleans are not numbers), non-numbers, integers beyond float range
+    and NaN or infinity (Python's JSON reader accepts them).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"expected a number, got {short_repr(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ValueError("number too large") from None
+    if not math.isfinite(number):
+        raise ValueError(f"not finite ({number})")
+    return number
 
 
 def _check_parents(path: Path, field: str) -> None:

@@ -27,6 +27,7 @@ import numpy as np
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.fileio import json_number
 from armtable.planners.fileio import short_repr as _short
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import move_cost
@@ -63,13 +64,10 @@ _MAX_LISTED = 20
 
 def _number(value: Any) -> float | None:
     """``value`` as a finite float, or None if it is not a (finite, float-sized) JSON number."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        return None
     try:
-        value = float(value)
-    except OverflowError:
+        return json_number(value)
+    except ValueError:
         return None
-    return value if np.isfinite(value) else None
 
 
 def _path_rows(value: Any) -> tuple[np.ndarray | None, str]:

@@ -46,7 +46,7 @@ from armtable.planners.cell.model import (
     default_cell,
 )
 from armtable.planners.cell.transforms import check_rotation, transform
-from armtable.planners.fileio import InputError, read_json, write_json
+from armtable.planners.fileio import InputError, json_number, read_json, write_json
 from armtable.planners.fileio import short_repr as _short
 
 __all__ = [
@@ -249,15 +249,10 @@ class _Fields:
     def number(self, key: str, *, positive: bool = False, bound: float = MAX_LENGTH,
                low: float | None = None) -> float:  # fmt: skip
         """A finite number with ``|x| <= bound`` (and ``x > 0`` if ``positive``, ``x >= low`` if given)."""
-        value = self.raw(key)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.error(key, f"expected a number, got {_short(value)}")
         try:
-            value = float(value)
-        except OverflowError:
-            raise self.error(key, "number too large") from None
-        if not math.isfinite(value):
-            raise self.error(key, f"not finite ({value})")
+            value = json_number(self.raw(key))
+        except ValueError as e:
+            raise self.error(key, str(e)) from None
         if abs(value) > bound:
             raise self.error(key, f"{value:g} is beyond the sane magnitude {bound:g}")
         if positive and value <= 0:
