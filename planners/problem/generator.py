@@ -122,10 +122,19 @@ def random_instance(
 
     Goals are drawn face by face from ``rng``; unreachable ones are dropped and redrawn (at most
     ``max_draws`` batches per face, else ``ValueError``). With ``free_spin`` every goal is
-    marked free to turn about its approach axis.
+    marked free to turn about its approach axis. ``faces``: names from ``FACES`` (at least one;
+    a face named twice gets twice the goals); anything else is a ``ValueError``.
     """
     if n_goals < 1:
         raise ValueError(f"n_goals must be >= 1, got {n_goals}")
+    if isinstance(faces, str):
+        raise ValueError(f"faces must be a sequence of face names, not the string {faces!r}")
+    faces = tuple(faces)
+    if not faces:
+        raise ValueError(f"faces must name at least one face of {list(FACES)}")
+    unknown = [f for f in faces if f not in FACES]
+    if unknown:
+        raise ValueError(f"unknown face {unknown[0]!r}; known: {list(FACES)}")
     cell = cell or default_cell()
     workpiece = cell.workpiece_box()
     half = 0.5 * np.asarray(workpiece.size)

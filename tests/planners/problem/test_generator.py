@@ -51,6 +51,22 @@ def test_paper_objects_are_reachable_balanced_and_on_faces(name):
         np.testing.assert_allclose(R[:, 2], -normal, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("faces", "words"),
+    [((), "at least one face"), (("top", "bottom"), "unknown face 'bottom'"), ("top", "not the string 'top'")],
+)
+def test_bad_faces_are_a_clear_value_error(faces, words):
+    # Regression: () gave an instance with no goals, "bottom" a KeyError, "top" a KeyError on 't'.
+    with pytest.raises(ValueError, match=words):
+        random_instance(3, np.random.default_rng(0), faces=faces)
+
+
+@pytest.mark.parametrize("face", FACES)
+def test_every_single_face_with_spin_gives_the_goals_asked_for(face):
+    inst = random_instance(6, np.random.default_rng(3), faces=[face], random_spin=True, free_spin=True)
+    assert inst.n_goals == 6 and set(inst.faces()) == {face} and inst.free_spin().all()
+
+
 def test_home_configuration_is_the_paper_home(obj1):
     cell = obj1.cell
     home = np.asarray(obj1.home)
