@@ -82,7 +82,13 @@ class _PPOAgent(Planner):
         raise NotImplementedError
 
     def _episode(self, env: Any, instance: Instance, deterministic: bool, seed: int) -> dict[str, Any] | None:
-        obs, info = env.reset(seed=seed, options={"instance": instance})
+        """The solution of one episode on ``instance``; None if it ended without a complete cycle."""
+        from armtable.envs.base import NoFirstMoveError
+
+        try:
+            obs, info = env.reset(seed=seed, options={"instance": instance})
+        except NoFirstMoveError:  # no allowed first move: no cycle, like a dead end
+            return None
         done = False
         while not done:
             action, _ = self.model.predict(obs, action_masks=env.action_masks(), deterministic=deterministic)

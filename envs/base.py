@@ -35,10 +35,19 @@ from armtable.planners.problem.instance import Instance
 from armtable.planners.solution import Solution
 from armtable.planners.verify import path_working_time
 
-__all__ = ["MAX_REDRAWS", "ArmTableEnv"]
+__all__ = ["MAX_REDRAWS", "ArmTableEnv", "NoFirstMoveError"]
 
 #: Generated instances on which no first move is collision-free are drawn again, this many times at most.
 MAX_REDRAWS = 20
+
+
+class NoFirstMoveError(ValueError):
+    """:meth:`ArmTableEnv.reset` found no allowed (collision-free) first move from home on the instance.
+
+    A property of the instance and the env's action space (e.g. TableAngle-v0's first
+    ``max_branches`` branches of the first goal all collide on the way from home), not bad input;
+    an agent treats it like an episode that reached no complete cycle.
+    """
 
 
 def _as_index(action: object) -> int | None:
@@ -171,7 +180,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
                 break
         else:
             where = "the given instance" if given is not None else f"{MAX_REDRAWS} draws of the generator"
-            raise ValueError(f"{where}: no collision-free first move from home")
+            raise NoFirstMoveError(f"{where}: no collision-free first move from home")
         steps = self.spec.max_episode_steps if self.spec is not None else None
         if steps is not None and steps < self.state.n_goals:
             gym.logger.warn(f"max_episode_steps = {steps} truncates episodes of {self.state.n_goals} goals")

@@ -131,3 +131,19 @@ def test_two_opt_improvement_never_lengthens_the_matrix_tour_and_is_recorded(sma
     assert rows[0].improve == "2opt" and rows[0].working_time_s == pytest.approx(better.working_time)
     with pytest.raises(ValueError, match="improve must be one of"):
         solve_with(NearestNeighbourOrder(), instance, improve="3opt")
+
+
+def test_a_table_angle_agent_without_a_first_move_is_no_cycle_not_a_crash(tmp_path):
+    # Regression: TableAngle-v0's reset raised ValueError on this free-spin object (the first goal's
+    # 8 home-nearest branches per angle all collide on the way from home), and evaluate() crashed.
+    import numpy as np
+
+    from armtable.planners.problem.generator import random_instance
+
+    instance = random_instance(2, np.random.default_rng(0), faces=("+y",), random_spin=True, free_spin=True,
+                               name="no_first_move")  # fmt: skip
+    agent = load_agent("agents/checkpoints/ppo_table_angle.zip")
+    with pytest.raises(RuntimeError, match="no complete cycle on 'no_first_move'"):
+        solve_with(agent, instance)
+    (row,) = evaluate([agent], [instance], tmp_path / "r.csv", bound=False, progress=lambda msg: None)
+    assert not row.feasible and row.error.startswith("ppo_angle: no complete cycle")

@@ -114,3 +114,17 @@ def test_reset_seed_makes_episodes_reproducible(pool):
     assert rew_a == rew_b
     for x, y in zip(obs_a, obs_b, strict=True):
         np.testing.assert_array_equal(x, y)
+
+
+def test_no_allowed_first_move_is_a_named_value_error():
+    # The first goal's home-nearest 8 branches per angle (free-spin variants) all collide from home.
+    from armtable.envs.base import NoFirstMoveError
+    from armtable.planners.problem.generator import random_instance
+
+    instance = random_instance(2, np.random.default_rng(0), faces=("+y",), random_spin=True, free_spin=True)
+    env = TableAngleEnv(generator=FixedInstanceGenerator([instance]))
+    with pytest.raises(NoFirstMoveError, match="no collision-free first move from home") as caught:
+        env.reset(seed=0, options={"instance": instance})
+    assert isinstance(caught.value, ValueError)  # still the ValueError it always was
+    _, info = TableAngleEnv(generator=FixedInstanceGenerator([instance]), max_branches=64).reset(seed=0)
+    assert info["action_mask"].any()  # with every branch in the action space there is a first move
