@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.planners.methods.paper import METHODS as PAPER_METHODS
 from armtable.planners.problem.generator import random_instance
 from armtable.planners.problem.instance import FACES, Instance
 
@@ -65,7 +66,7 @@ def mixed_objects(count: int = 50, n_range: tuple[int, int] = (5, 75), seed: int
 #: Caps that keep every method quick (fields of ``make_options``): two orders, one kick, GTSP on a
 #: 60-degree grid stopped after 30 routing solutions (reproducible; the time limits are guards only).
 METHOD_CAPS: dict[str, dict[str, Any]] = {
-    **{m: {"max_orders": 2, "time_limit": 60.0} for m in ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2")},
+    **{m: {"max_orders": 2, "time_limit": 60.0} for m in PAPER_METHODS},
     "joint": {"max_kicks": 1, "start_max_orders": 1, "time_limit": 60.0},
     "robotsp": {},
     "gtsp": {"time_limit": 10.0, "solution_limit": 30, "angle_step_deg": 60.0},

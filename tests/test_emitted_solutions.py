@@ -17,10 +17,12 @@ failure, but each must emit at least once. ``benchmarks/run.py --sections verify
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from emitted import EMITTERS, METHOD_CAPS, cli_verify, emit_and_verify, mixed_objects
 
 from armtable.planners.methods import REGISTRY
+from armtable.planners.problem.generator import face_goal_rotation
 from armtable.planners.problem.instance import FACES, Instance
 
 pytestmark = pytest.mark.slow
@@ -48,7 +50,10 @@ def test_the_emitters_cover_every_method_and_the_objects_are_mixed(objects):
     assert sizes <= set(range(N_RANGE[0], N_RANGE[1] + 1)) and len(sizes) > 8
     assert {f for o in objects for f in o.faces()} == set(FACES)
     assert len({tuple(sorted(set(o.faces()))) for o in objects}) > 10
-    assert {"-spin" in o.name for o in objects} == {True, False}  # random_spin on some objects only
+    # random_spin on some objects only: the others have every tool at the face's default rotation.
+    default = {o.name: all(np.allclose(g.rotation, face_goal_rotation(g.face)) for g in o.goals) for o in objects}
+    assert {default[o.name] != ("-spin" in o.name) for o in objects} == {True}
+    assert set(default.values()) == {True, False}
     assert {bool(o.free_spin().all()) for o in objects} == {True, False}
     assert all(o.free_spin().all() == o.free_spin().any() for o in objects)
 
