@@ -305,8 +305,13 @@ def random_instance(
         weights = check_face_weights(face_weights)
         face_list, per_face = list(weights), apportion(n_goals, list(weights.values()))
     else:  # a face listed twice gets two shares
-        if not faces or any(f not in FACES for f in faces):
-            raise ValueError(f"faces must be faces of {list(FACES)}, got {list(faces)}")
+        if isinstance(faces, str):
+            raise ValueError(f"faces must be a sequence of face names, not the string {faces!r}")
+        if not faces:
+            raise ValueError(f"faces must name at least one face of {list(FACES)}")
+        unknown = [f for f in faces if f not in FACES]
+        if unknown:
+            raise ValueError(f"unknown face {unknown[0]!r}; known: {list(FACES)}")
         face_list, per_face = list(faces), apportion(n_goals, [1.0] * len(faces))
         weights = {f: float(list(faces).count(f)) for f in dict.fromkeys(faces)}
     default = face_list == list(FACES) and len(set(weights.values())) == 1 and not random_spin
