@@ -1,7 +1,7 @@
 """All benchmarks in one command: every figure is a ratio against a baseline of the same run.
 
-    python benchmarks/run.py [--sections collision ik search scaling pipelines envs]
-                             [--repeats 5] [--quick] [--out benchmarks/results/latest.json]
+    python benchmarks/run.py [--sections collision ik search scaling pipelines envs moves modes verify]
+                             [--repeats 5] [--quick] [--workers 1] [--out benchmarks/results/latest.json]
 
 Sections (median of ``--repeats`` timings each; the machine is shared and noisy, so compare
 ratios, not seconds):
@@ -18,6 +18,14 @@ ratios, not seconds):
   (obj5) checked, moves per second (``benchmarks/certified.py``).
 - ``modes``: certified against sampled moves, the same run: T and calc time of every Table II
   pipeline and ``joint`` (20 kicks) on obj1..obj6, and both envs' steps per second.
+- ``verify``: not a timing: every emitter of solutions (each registry method, capped; both envs
+  with a seeded policy; the baselines and shipped agents: ``tests/emitted.py``) on the 50 mixed
+  random objects of ``tests/test_emitted_solutions.py`` (N = 5..15, random faces, spin, free
+  spin; the test runs 54 of these 900 pairs), each solution through the certified verifier,
+  every 10th object's also through ``armtable verify``; counts per emitter (emitted, valid,
+  infeasible, invalid, crashed), every run in ``benchmarks/results/emitted_verify.json``.
+  ``--workers 2`` runs the objects in two processes (about 25 min on 2 cores). N stops at 15
+  because free-spin objects dominate: all 18 emitters on one of 19 goals take about 6 CPU minutes.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
@@ -26,10 +34,14 @@ one.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import dataclasses
 import functools
+import multiprocessing
 import platform
 import statistics
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -45,7 +57,13 @@ from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
 from armtable.planners.search import dijkstra_search, greedy_search
 
-SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs", "moves", "modes")
+SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs", "moves", "modes", "verify")
+#: The shared helpers of the tests (``tests/emitted.py``: the mixed objects and the emitters).
+TESTS = Path(__file__).resolve().parent.parent / "tests"
+#: Where the ``verify`` section writes every run.
+VERIFY_OUT = Path(__file__).resolve().parent / "results" / "emitted_verify.json"
+#: Outcomes of one emitter run: solutions emitted (valid or not), none found, an exception.
+STATUSES = ("valid", "invalid", "infeasible", "crashed")
 
 
 def timed(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
@@ -281,12 +299,103 @@ def bench_modes(args: argparse.Namespace, report: Callable[..., None]) -> dict[s
     return {"rows": rows, "envs": envs}
 
 
+def _one_thread() -> None:
+    """Worker initialiser: one numba thread per process (the processes share the cores)."""
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def verify_object(index: int, n_range: tuple[int, int], cli_every: int, folder: str) -> dict[str, Any]:
+    """Every emitter on mixed object ``index``; each run's outcome, the CLI's exit code on every
+    ``cli_every``-th object. An emitter's exception is a ``crashed`` run, not an abort."""
+    if str(TESTS) not in sys.path:
+        sys.path.insert(0, str(TESTS))
+    from emitted import EMITTERS, cli_verify, emit_and_verify, mixed_object
+
+    clock = time.perf_counter()
+    instance = mixed_object(index, n_range)
+    runs = []
+    for name in EMITTERS:
+        try:
+            outcome, solution = emit_and_verify(name, instance, seed=index)
+            run = dataclasses.asdict(outcome)
+        except Exception as exc:  # a crash of the emitter: counted, reported, the benchmark goes on
+            solution = None
+            run = {"emitter": name, "instance": instance.name, "n_goals": instance.n_goals, "status": "crashed",
+                   "errors": [f"{type(exc).__name__}: {exc}"]}  # fmt: skip
+        if solution is not None and index % cli_every == 0:
+            run["cli_exit"] = cli_verify(instance, solution, Path(folder))
+        runs.append(run)
+    faces = sorted(set(instance.faces()))
+    spec = {"index": index, "name": instance.name, "n_goals": instance.n_goals, "faces": faces,
+            "free_spin": bool(instance.free_spin().all())}  # fmt: skip
+    return {"object": spec, "runs": runs, "wall_s": time.perf_counter() - clock}
+
+
+def bench_verify(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    if str(TESTS) not in sys.path:
+        sys.path.insert(0, str(TESTS))
+    from emitted import EMITTERS, METHOD_CAPS
+
+    count, n_range, cli_every = (10, (5, 15), 5) if args.quick else (50, (5, 15), 10)
+    clock = time.perf_counter()
+    results: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="emitted-verify-") as folder:
+        work = functools.partial(verify_object, n_range=n_range, cli_every=cli_every, folder=folder)
+        if args.workers > 1:
+            context = multiprocessing.get_context("spawn")  # no fork after numba's threads started
+            with concurrent.futures.ProcessPoolExecutor(args.workers, mp_context=context,
+                                                        initializer=_one_thread) as pool:  # fmt: skip
+                done = pool.map(work, range(count))
+                results = _progress(done)
+        else:
+            results = _progress(map(work, range(count)))
+    wall = time.perf_counter() - clock
+    runs = [run for r in results for run in r["runs"]]
+    counts = {name: {s: 0 for s in STATUSES} for name in EMITTERS}
+    for run in runs:
+        counts[run["emitter"]][run["status"]] += 1
+    for c in counts.values():
+        c["emitted"] = c["valid"] + c["invalid"]
+    total = {key: sum(c[key] for c in counts.values()) for key in ("emitted", *STATUSES)}
+    cli = [run["cli_exit"] == (0 if run["status"] == "valid" else 1) for run in runs if "cli_exit" in run]
+    columns = ("emitted", "valid", "infeasible", "invalid", "crashed")
+    print(f"  {'emitter':<28}" + "".join(f"{col:>11}" for col in columns))
+    for name, c in [*counts.items(), ("total", total)]:
+        print(f"  {name:<28}" + "".join(f"{c[col]:11d}" for col in columns))
+    print(f"  armtable verify (CLI) agreed on {sum(cli)} / {len(cli)} solutions; {wall:.0f} s wall, "
+          f"{args.workers} worker(s)")  # fmt: skip
+    for run in runs:
+        if run["status"] in ("invalid", "crashed"):
+            print(f"    {run['status']}: {run['emitter']} on {run['instance']}: {run['errors'][:2]}")
+    summary = {"objects": count, "n_range": list(n_range), "counts": counts, "total": total,
+               "cli_checked": len(cli), "cli_agreed": sum(cli), "wall_s": wall, "workers": args.workers}  # fmt: skip
+    write_json(VERIFY_OUT, {"meta": {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "python": sys.version.split()[0],
+                                     "quick": args.quick, "caps": METHOD_CAPS},
+                            **summary, "object_list": [r["object"] for r in results], "runs": runs})  # fmt: skip
+    print(f"  wrote {VERIFY_OUT}", flush=True)
+    return summary
+
+
+def _progress(results: Any) -> list[dict[str, Any]]:
+    """The per-object results, each printed as it arrives (in object order)."""
+    out = []
+    for r in results:
+        statuses = [run["status"] for run in r["runs"]]
+        tally = ", ".join(f"{statuses.count(s)} {s}" for s in STATUSES if statuses.count(s))
+        print(f"  {r['object']['name']} (N={r['object']['n_goals']}): {tally}; {r['wall_s']:.0f} s", flush=True)
+        out.append(r)
+    return out
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sections", nargs="+", default=["collision", "ik", "search", "scaling"], choices=SECTIONS)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
     parser.add_argument("--time-limit", type=float, default=1200.0, help="for the pipelines section (s)")
+    parser.add_argument("--workers", type=int, default=1, help="processes of the verify section")
     parser.add_argument("--out", default="benchmarks/results/latest.json")
     args = parser.parse_args()
 
