@@ -24,7 +24,7 @@ ratios, not seconds):
   spin; the test runs 54 of these 900 pairs), each solution through the certified verifier,
   every 10th object's also through ``armtable verify``; counts per emitter (emitted, valid,
   infeasible, invalid, crashed), every run in ``benchmarks/results/emitted_verify.json``.
-  ``--workers 2`` runs the objects in two processes (about 25 min on 2 cores). N stops at 15
+  ``--workers 2`` runs the objects in two processes (2134 s on 2 shared, busy cores). N stops at 15
   because free-spin objects dominate: all 18 emitters on one of 19 goals take about 6 CPU minutes.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
