@@ -16,11 +16,10 @@ def main() -> None:
 
     import gymnasium as gym
 
+    import armtable
     import armtable.envs
     from armtable.planners import make_options, solve, verify_solution
     from armtable.planners.problem import paper_instance
-
-    import armtable
 
     assert armtable.__version__ != "0+unknown", "smoke: the installed package has no version metadata"
     env = gym.make("armtable.envs:armtable/GoalOrdering-v1")
