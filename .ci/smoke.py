@@ -32,7 +32,8 @@ def main() -> None:
     plan = solve(instance, "gm", make_options("gm", max_orders=1))
     verdict = verify_solution(instance, plan.to_dict())
     assert verdict.valid, f"smoke: gm's plan of obj1 is invalid: {verdict.errors}"
-    print(f"smoke: ok (armtable {armtable.__version__}, {armtable.envs.__file__}; obj1 gm T = {plan.working_time:.4f} s)")
+    where = armtable.envs.__file__
+    print(f"smoke: ok (armtable {armtable.__version__}, {where}; obj1 gm T = {plan.working_time:.4f} s)")
 
 
 if __name__ == "__main__":
