@@ -17,7 +17,6 @@ foreign file with an :class:`~armtable.planners.fileio.InputError` naming it.
 from __future__ import annotations
 
 import io
-import pickle
 import sys
 import time
 import zipfile
@@ -169,8 +168,9 @@ def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
 
 
 #: What reading a damaged or foreign zip can raise in SB3's loader (zip, JSON, pickle and torch errors).
-_LOAD_ERRORS = (OSError, EOFError, ValueError, KeyError, TypeError, AttributeError, IndexError, RuntimeError,
-                ImportError, zipfile.BadZipFile, pickle.UnpicklingError)  # fmt: skip
+#: What reading a damaged file can raise: a damaged zip or pickle can fail in any way (the long
+#: fuzz profile found UnicodeDecodeError in zip names and OverflowError in pickles).
+_LOAD_ERRORS = (Exception,)
 
 
 def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str | None = None) -> Any:
@@ -188,7 +188,7 @@ def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
             damaged = archive.testzip()
-    except (OSError, EOFError, zipfile.BadZipFile) as exc:
+    except _LOAD_ERRORS as exc:
         raise InputError(path, "checkpoint", f"not a zip archive: truncated, or not a MaskablePPO checkpoint "
                                              f"({exception_reason(exc)})") from None  # fmt: skip
     for entry in ("data", "policy.pth"):

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import copy
 import math
-import pickle
-import struct
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -165,8 +163,9 @@ def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
 
 #: What ``torch.load`` of a damaged or foreign file can raise: torch's zip reader, pickle, truncation, and
 #: whatever a stray pickle opcode stream trips over.
-_LOAD_ERRORS = (OSError, EOFError, RuntimeError, pickle.UnpicklingError, ValueError, TypeError, KeyError,
-                AttributeError, IndexError, ImportError, struct.error)  # fmt: skip
+#: What reading a damaged file can raise: unpickling untrusted bytes can fail in any way
+#: (the long fuzz profile found OverflowError and UnicodeDecodeError beside the usual ones).
+_LOAD_ERRORS = (Exception,)
 
 
 def _read_state(path: str | Path) -> dict[str, Any]:

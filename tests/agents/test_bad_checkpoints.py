@@ -137,3 +137,25 @@ def test_resuming_with_other_model_settings_than_the_checkpoints_is_one_line(poi
     assert line.startswith(f"armtable: error: {checkpoint}: model: does not fit the model of these settings")
     assert "--config" in line
     assert not out.exists()
+
+
+@pytest.mark.parametrize("suffix", [".pt", ".zip"])
+@pytest.mark.parametrize("error", [OverflowError("BINBYTES exceeds system's maximum size"),
+                                   UnicodeDecodeError("utf-8", b"\x80ata", 0, 1, "invalid start byte"),
+                                   MemoryError()])  # fmt: skip
+def test_any_failure_while_reading_a_checkpoint_names_the_file(tmp_path, monkeypatch, suffix, error):
+    """The long fuzz profile found these: unpickling or listing a damaged file can raise anything."""
+    from armtable.agents.policies import load_agent
+
+    path = tmp_path / f"damaged{suffix}"
+    path.write_bytes(REAL[suffix].read_bytes())
+
+    def fail(*args, **kwargs):
+        raise error
+
+    if suffix == ".pt":
+        monkeypatch.setattr(torch, "load", fail)
+    else:
+        monkeypatch.setattr(zipfile.ZipFile, "namelist", fail)
+    with pytest.raises(ValueError, match=rf"^{path}: "):
+        load_agent(path)
