@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from armtable.planners.fileio import InputError, exception_reason, write_atomic, write_json
+from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, write_atomic, write_json
 
 __all__ = ["ENV_NAMES", "PPOConfig", "load_model", "make_env", "save_model", "train_ppo"]
 
@@ -184,9 +184,9 @@ def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str
     path = Path(path)
     if path.is_dir():
         raise InputError(path, "checkpoint", "is a directory, expected a .zip of `armtable train --algo ppo`")
+    names = set(check_zip_sizes(path))  # before anything reads a member: no damaged size is allocated
     try:
         with zipfile.ZipFile(path) as archive:
-            names = set(archive.namelist())
             damaged = archive.testzip()
     except _LOAD_ERRORS as exc:
         raise InputError(path, "checkpoint", f"not a zip archive: truncated, or not a MaskablePPO checkpoint "

@@ -41,7 +41,7 @@ from armtable.agents.batch import collate
 from armtable.agents.features import InstanceTensors, instance_tensors
 from armtable.envs.generator import RandomInstanceGenerator
 from armtable.planners.bound import tour_length
-from armtable.planners.fileio import InputError, exception_reason, write_atomic, write_json
+from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, write_atomic, write_json
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -173,8 +173,10 @@ def _read_state(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     if path.is_dir():
         raise InputError(path, "checkpoint", "is a directory, expected a .pt of `armtable train --algo reinforce`")
+    check_zip_sizes(path)  # torch.save writes a zip: refuse damaged sizes before torch allocates them
     try:
-        state = torch.load(path, map_location="cpu", weights_only=False)
+        # mmap: tensor storages map the file instead of being allocated from sizes it declares
+        state = torch.load(path, map_location="cpu", weights_only=False, mmap=True)
     except _LOAD_ERRORS as exc:
         raise InputError(path, "checkpoint", f"not a readable checkpoint: truncated, or not a PyTorch file "
                                              f"({exception_reason(exc)})") from None  # fmt: skip

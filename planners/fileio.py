@@ -12,11 +12,12 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError", "check_output_dir", "check_output_file", "exception_reason", "json_number", "read_json",
-           "short_repr", "write_atomic", "write_json"]  # fmt: skip
+__all__ = ["InputError", "check_output_dir", "check_output_file", "check_zip_sizes", "exception_reason",
+           "json_number", "read_json", "short_repr", "write_atomic", "write_json"]  # fmt: skip
 
 
 class InputError(ValueError):
@@ -49,6 +50,30 @@ def json_number(value: Any) -> float:
     if not math.isfinite(number):
         raise ValueError(f"not finite ({number})")
     return number
+
+
+def check_zip_sizes(path: str | os.PathLike[str], field: str = "checkpoint") -> list[str]:
+    """The member names of the zip archive ``path``; an :class:`InputError` if it is not a sound one.
+
+    A damaged header can declare a member far larger than the file: reading it would allocate
+    that much (the long fuzz profile drove a loader to 23 GB and the OOM killer). So every
+    member's stored size must fit in the file, and the unpacked total stay within 64 times the
+    file's size (checkpoints barely compress), before anything reads a member.
+    """
+    path = Path(path)
+    size = path.stat().st_size
+    try:
+        with zipfile.ZipFile(path) as archive:
+            infos = archive.infolist()
+    except Exception as exc:  # a damaged archive can fail in any way while its directory is read
+        reason = f"not a readable checkpoint: truncated, or not a zip archive ({exception_reason(exc)})"
+        raise InputError(path, field, reason) from None
+    for info in infos:
+        if info.compress_size > size or info.header_offset > size:
+            raise InputError(path, info.filename[:60], "damaged zip entry: it claims more bytes than the file holds")
+    if sum(info.file_size for info in infos) > 64 * size + (1 << 20):
+        raise InputError(path, field, "damaged zip: its entries claim far more data than the file can unpack to")
+    return [info.filename for info in infos]
 
 
 def _check_parents(path: Path, field: str) -> None:

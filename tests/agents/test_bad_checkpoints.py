@@ -159,3 +159,25 @@ def test_any_failure_while_reading_a_checkpoint_names_the_file(tmp_path, monkeyp
         monkeypatch.setattr(zipfile.ZipFile, "namelist", fail)
     with pytest.raises(ValueError, match=rf"^{path}: "):
         load_agent(path)
+
+
+@pytest.mark.parametrize("suffix", [".pt", ".zip"])
+def test_a_zip_entry_claiming_more_bytes_than_the_file_is_refused_before_reading(tmp_path, monkeypatch, suffix):
+    """The long fuzz profile drove a loader to 23 GB (OOM-killed) through such a damaged size."""
+    from armtable.agents.policies import load_agent
+
+    plain = tmp_path / f"plain{suffix}"  # the same members, rewritten without zip64 extras
+    with zipfile.ZipFile(REAL[suffix]) as src, zipfile.ZipFile(plain, "w") as dst:
+        for item in src.infolist():
+            dst.writestr(item.filename, src.read(item))
+    data = bytearray(plain.read_bytes())
+    at = data.rfind(b"PK\x01\x02")  # the last central-directory entry; its compressed size is at +20
+    data[at + 20 : at + 24] = (0x7FFFFFFF).to_bytes(4, "little")
+    path = tmp_path / f"huge{suffix}"
+    path.write_bytes(bytes(data))
+    read = []
+    monkeypatch.setattr(zipfile.ZipFile, "open", lambda *a, **k: read.append(1))
+    monkeypatch.setattr(torch, "load", lambda *a, **k: read.append(1))
+    with pytest.raises(ValueError, match=rf"^{path}: .*claims more bytes than the file holds"):
+        load_agent(path)
+    assert not read
