@@ -21,7 +21,7 @@ from armtable.envs.generator import RandomInstanceGenerator
 
 pytestmark = pytest.mark.fuzz
 
-_IDS = ("armtable/GoalOrdering-v0", "armtable/TableAngle-v0")
+_IDS = ("armtable/GoalOrdering-v1", "armtable/TableAngle-v1", "armtable/GoalOrdering-v0", "armtable/TableAngle-v0")
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def _actions() -> st.SearchStrategy[object]:
     )
 
 
-@given(env_index=st.integers(0, 1), seed=st.integers(0, 2**32 - 1), actions=st.lists(_actions(), max_size=8))
+@given(env_index=st.integers(0, 3), seed=st.integers(0, 2**32 - 1), actions=st.lists(_actions(), max_size=8))
 def test_any_action_is_a_transition(envs, env_index, seed, actions):
     env = envs[_IDS[env_index]]
     obs, info = env.reset(seed=seed)
@@ -56,14 +56,16 @@ def test_any_action_is_a_transition(envs, env_index, seed, actions):
         assert np.isfinite(reward) and isinstance(terminated, bool) and not truncated
         if terminated:
             assert "failure" in info or "solution" in info
+        elif "blocked" in info:  # v1: a blocked action moved nothing and is masked out now
+            assert not info["action_mask"][info["blocked"]]
             break
 
 
-@given(env_index=st.integers(0, 1), data=st.data())
+@given(env_index=st.integers(0, 3), data=st.data())
 def test_a_damaged_reset_option_starts_or_is_a_value_error(envs, small_instance, env_index, data):
     env = envs[_IDS[env_index]]
     options = {"instance": data.draw(st.one_of(mutated(small_instance.to_dict()), hostile_value()))}
-    if env_index == 1 and data.draw(st.booleans()):
+    if "TableAngle" in _IDS[env_index] and data.draw(st.booleans()):
         options["order"] = data.draw(st.one_of(hostile_value(), st.lists(st.integers(-3, 5), max_size=5),
                                                st.permutations([0, 1, 2]), st.permutations(["g01", "g02", "g03"])))
     try:
