@@ -185,10 +185,15 @@ class Oracle:
         """
         if source not in self._lower:
             if not hasattr(self, "_all_scaled"):  # every vertex of every goal, in seconds of each joint
+                counts = np.array([len(self.graph.vertices(g)) for g in range(self.n_goals)])
                 self._all_scaled = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)]) / self._speed
-                self._starts = np.cumsum([0] + [len(self.graph.vertices(g)) for g in range(self.n_goals - 1)])
-            times = np.abs(self._all_scaled - self.configuration(*source) / self._speed).max(axis=1)
-            self._remember(self._lower, source, np.minimum.reduceat(times, self._starts))
+                self._reached = counts > 0  # a goal with no candidate configuration has no move: inf
+                self._starts = (np.cumsum(counts) - counts)[self._reached]
+            bound = np.full(self.n_goals, np.inf)
+            if len(self._all_scaled):
+                times = np.abs(self._all_scaled - self.configuration(*source) / self._speed).max(axis=1)
+                bound[self._reached] = np.minimum.reduceat(times, self._starts)
+            self._remember(self._lower, source, bound)
         return self._lower[source]
 
     def nearest(

@@ -199,3 +199,19 @@ def test_an_episode_does_not_depend_on_the_episodes_before_it(pool, masked_choic
     for seed in (1, 2):  # other episodes warm the caches in between
         env.reset(seed=seed)
     assert trace() == first
+
+
+def test_the_lower_bound_of_a_goal_without_configurations_is_infinite():
+    """Found by the long fuzz profile: a goal no configuration reaches broke the lower bound."""
+    from armtable.envs.oracle import Oracle
+    from armtable.planners.problem.generator import random_instance
+    from armtable.planners.search import move_cost
+
+    instance = random_instance(4, np.random.default_rng(2))
+    oracle = Oracle(instance)
+    for g in (0, 2, 3):  # empty a goal in the middle and at the end
+        oracle.graph.q[g] = oracle.graph.q[g][:0]
+    bound = oracle.lower_bound((-1, 0))
+    assert np.isinf(bound[[0, 2, 3]]).all()
+    home = np.asarray(instance.home)
+    assert bound[1] == pytest.approx(move_cost(home, oracle.graph.vertices(1), instance.cell.max_speed).min())
