@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import operator
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -184,9 +185,13 @@ class TableAngleEnv(ArmTableEnv):
         inst = self.state.instance
         ids = {gid: i for i, gid in enumerate(inst.goal_ids())}
         try:
-            out = np.array([ids[g] if isinstance(g, str) else int(g) for g in order], dtype=int)
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"options['order']: not goal indices or ids of {inst.name!r}: {e!r}") from None
+            picked = [ids[g] if isinstance(g, str) else operator.index(g) for g in order]  # no floats, no bools
+            if any(isinstance(g, bool) for g in order):
+                raise TypeError("true/false is not a goal")
+            out = np.array(picked, dtype=int)
+        except (KeyError, TypeError, ValueError, OverflowError) as e:
+            reason = f"{type(e).__name__}: {e}"[:80]
+            raise ValueError(f"options['order']: not goal indices or ids of {inst.name!r} ({reason})") from None
         if sorted(out.tolist()) != list(range(inst.n_goals)):
             raise ValueError(f"options['order']: not a permutation of the {inst.n_goals} goals of {inst.name!r}")
         return out

@@ -215,3 +215,14 @@ def test_the_lower_bound_of_a_goal_without_configurations_is_infinite():
     assert np.isinf(bound[[0, 2, 3]]).all()
     home = np.asarray(instance.home)
     assert bound[1] == pytest.approx(move_cost(home, oracle.graph.vertices(1), instance.cell.max_speed).min())
+
+
+@pytest.mark.parametrize("bad", [[2**70, 1, 2], [0.0, 1, 2], [True, 1, 2]])
+def test_a_table_angle_order_of_huge_fractional_or_boolean_entries_is_a_value_error(pool, bad):
+    """Found by the long fuzz profile: 2**70 in options['order'] was an OverflowError."""
+    from armtable.planners.problem.generator import random_instance
+
+    env = gym.make("armtable/TableAngle-v1", generator=pool, max_goals=8, max_branches=2).unwrapped
+    instance = random_instance(3, np.random.default_rng(1))
+    with pytest.raises(ValueError, match=r"options\['order'\]: not goal indices"):
+        env.reset(seed=0, options={"instance": instance, "order": bad})
