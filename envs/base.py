@@ -110,6 +110,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self._state: EpisodeState | None = None
         self._oracle: Oracle | None = None
         self._solution_path: np.ndarray | None = None
+        self._blocked: int | None = None  # the action of this step, if a lazy check found it blocked
 
     # ------------------------------------------------------------------ for the subclasses
     def _begin(self, options: dict[str, Any]) -> None:
@@ -117,7 +118,11 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         raise NotImplementedError
 
     def _apply(self, action: int) -> float:
-        """Carry out an allowed action; returns its reward. Calls :meth:`_complete` on the last goal."""
+        """Carry out an allowed action; returns its reward. Calls :meth:`_complete` on the last goal.
+
+        A lazy (v1) subclass that finds the action blocked moves nothing, sets ``self._blocked``
+        to it (reported as ``info["blocked"]``) and returns 0.
+        """
         raise NotImplementedError
 
     def _mask(self) -> np.ndarray:
@@ -168,6 +173,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
+        self._blocked = None
         options = dict(options or {})
         given = options.get("instance")
         for _ in range(1 if given is not None else MAX_REDRAWS):
@@ -195,6 +201,7 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
 
     def step(self, action: int | np.integer) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         state = self.state
+        self._blocked = None
         if state.done:
             gym.logger.warn("step() called after the episode ended (terminated = True); call reset()")
             return self._observation(), 0.0, True, False, self._info()
@@ -255,6 +262,8 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         info: dict[str, Any] = {"action_mask": self.action_masks().astype(np.int8), "n_goals": st.n_goals}
         if st.failure is not None:
             info["failure"] = st.failure
+        if self._blocked is not None:
+            info["blocked"] = self._blocked
         if st.done:
             info["instance"] = st.instance.to_dict()
         if st.complete and self._solution_path is not None:

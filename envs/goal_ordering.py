@@ -176,7 +176,6 @@ class GoalOrderingEnv(ArmTableEnv):
         self._near_vertex = np.zeros(0, dtype=int)  # (N,) GM's vertex; -1 blocked; -2 not checked (lazy)
         self._near_time = np.zeros(0)  # (N,) its time (s); lazy: the lower bound where not checked
         self._allowed = np.zeros(m, dtype=bool)
-        self._blocked: int | None = None
         self._tried: dict[int, tuple[int, float]] = {}  # lazy: goals checked at this position -> (vertex, time)
 
     def _refresh(self) -> None:
@@ -213,7 +212,7 @@ class GoalOrderingEnv(ArmTableEnv):
         return self._near_vertex[: self.state.n_goals] >= 0
 
     def _begin(self, options: dict[str, Any]) -> None:
-        self._blocked, self._tried = None, {}
+        self._tried = {}
         self._refresh()
 
     def _mask(self) -> np.ndarray:
@@ -221,7 +220,6 @@ class GoalOrderingEnv(ArmTableEnv):
 
     def _apply(self, action: int) -> float:
         st, oracle = self.state, self.oracle
-        self._blocked = None
         if self._near_vertex[action] == -2:  # lazy: check the goal taken, now
             last = int((~st.visited).sum()) == 1
             v, t = oracle.nearest(st.position, [action], home_check=last)
@@ -244,18 +242,11 @@ class GoalOrderingEnv(ArmTableEnv):
         self._refresh()
         return reward
 
-    def _info(self) -> dict[str, Any]:
-        info = super()._info()
-        if self._blocked is not None:
-            info["blocked"] = self._blocked
-        return info
-
     def _extra_observation(self) -> dict[str, np.ndarray]:
-        known = self._near_vertex >= 0
         time = np.where(self._allowed[: len(self._near_time)], self._near_time, 0.0)
         obs = {"move_time": self._padded(self.bounds.clip_time(time))}
         if self.checks == "lazy":
-            obs["move_exact"] = self._padded(known.astype(np.float32))
+            obs["move_exact"] = self._padded(self.move_checked.astype(np.float32))
         obs["action_mask"] = self.action_masks().astype(np.float32)
         return obs
 

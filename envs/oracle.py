@@ -9,7 +9,8 @@ verdicts. The envs ask it one batched question per step:
   collision-free move from the current configuration (a goal that would be the last one must
   also have a collision-free move home);
 - :meth:`Oracle.free` - which candidate configurations of one goal a collision-free move from
-  the current configuration reaches (and, for the last goal, leaves for home);
+  the current configuration reaches (and, for the last goal, leaves for home); :meth:`Oracle.reaches`
+  the same for one configuration (the lazy TableAngle-v1 step);
 - :meth:`Oracle.exact` - DM (:func:`armtable.planners.search.dijkstra_search`) over a whole order;
 - :meth:`Oracle.lower_bound` - for the lazy (v1) envs: each goal's quickest move from the current
   configuration with collisions ignored, no check at all.
@@ -95,6 +96,7 @@ class Oracle:
         self._tcp: dict[tuple[int, int], np.ndarray] = {}
         self._orders: dict[Callable[[Instance], Sequence[int]], np.ndarray] = {}
         self._lower: dict[tuple[int, int], np.ndarray] = {}
+        self._all_scaled: np.ndarray | None = None  # lower_bound's vertices of every goal, built on first use
 
     def save(self) -> bool:
         """Write the graph's verdicts to the store if any were computed since the last save."""
@@ -184,7 +186,7 @@ class Oracle:
         check is made. Cached per source (do not modify the array).
         """
         if source not in self._lower:
-            if not hasattr(self, "_all_scaled"):  # every vertex of every goal, in seconds of each joint
+            if self._all_scaled is None:  # every vertex of every goal, in seconds of each joint
                 counts = np.array([len(self.graph.vertices(g)) for g in range(self.n_goals)])
                 self._all_scaled = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)]) / self._speed
                 self._reached = counts > 0  # a goal with no candidate configuration has no move: inf
@@ -274,6 +276,16 @@ class Oracle:
             self._remember(self._free, key, ok)
             return ok
         return self._free[key]
+
+    def reaches(self, source: tuple[int, int], goal: int, vertex: int, *, home_check: bool) -> bool:
+        """Whether a collision-free move from ``source`` reaches ``vertex`` of ``goal`` (and, with
+        ``home_check``, leaves it for home): :meth:`free` for one vertex, through the graph's cache."""
+        graph = self.graph
+        self.queries += 1
+        with numba_threads(self.threads):
+            if graph.collides(source[0], np.array([source[1]]), goal, np.array([vertex]))[0]:
+                return False
+            return not (home_check and graph.collides(goal, np.array([vertex]), HOME, np.zeros(1, dtype=int))[0])
 
     def exact(self, order: Sequence[int], upper_bound: float = np.inf) -> SearchResult:
         """DM over every table angle (5 degrees) and IK branch for ``order`` (cached per order).

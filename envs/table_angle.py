@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from armtable.envs.base import ArmTableEnv
 from armtable.envs.generator import ClusteredOrder, InstanceGenerator, OrderFn
-from armtable.envs.oracle import OraclePool, numba_threads
+from armtable.envs.oracle import OraclePool
 from armtable.envs.viewer import CellViewer
 from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.candidates import table_angles
@@ -153,7 +153,6 @@ class TableAngleEnv(ArmTableEnv):
             oracles=oracles,
         )
         self.env_id = "armtable/TableAngle-v1" if checks == "lazy" else "armtable/TableAngle-v0"
-        self._blocked: int | None = None
         self._tried: set[int] = set()  # lazy: slots found blocked at this position
         if max_branches < 1:
             raise ValueError(f"max_branches must be >= 1, got {max_branches}")
@@ -185,10 +184,9 @@ class TableAngleEnv(ArmTableEnv):
         inst = self.state.instance
         ids = {gid: i for i, gid in enumerate(inst.goal_ids())}
         try:
-            picked = [ids[g] if isinstance(g, str) else operator.index(g) for g in order]  # no floats, no bools
             if any(isinstance(g, bool) for g in order):
                 raise TypeError("true/false is not a goal")
-            out = np.array(picked, dtype=int)
+            out = np.array([ids[g] if isinstance(g, str) else operator.index(g) for g in order], dtype=int)
         except (KeyError, TypeError, ValueError, OverflowError) as e:
             reason = f"{type(e).__name__}: {e}"[:80]
             raise ValueError(f"options['order']: not goal indices or ids of {inst.name!r} ({reason})") from None
@@ -200,7 +198,7 @@ class TableAngleEnv(ArmTableEnv):
         angles = self.oracle.angles
         if len(angles) != len(self.angles) or not np.allclose(angles, self.angles):
             raise ValueError("the instance's table angles differ from the env's (another table range)")
-        self._blocked, self._tried = None, set()
+        self._tried = set()
         given = options.get("order")
         self.order = self._read_order(given) if given is not None else self.oracle.order(self.order_fn).copy()
         self._order_source = "options['order']" if given is not None else repr(self.order_fn)
@@ -235,8 +233,8 @@ class TableAngleEnv(ArmTableEnv):
         st = self.state
         speed, home = st.instance.cell.max_speed, np.asarray(st.instance.home)
         goal, vertex = int(self.order[len(st.order)]), int(self._slot_vertex[action])
-        self._blocked = None
-        if self.checks == "lazy" and self._is_blocked(goal, vertex, last=len(st.order) == st.n_goals - 1):
+        last = len(st.order) == st.n_goals - 1
+        if self.checks == "lazy" and not self.oracle.reaches(st.position, goal, vertex, home_check=last):
             self._allowed[action] = False  # nothing moves; the slot is masked out
             self._blocked = int(action)
             self._tried.add(int(action))
@@ -253,20 +251,6 @@ class TableAngleEnv(ArmTableEnv):
             reward -= t_home
         self._refresh()
         return reward
-
-    def _is_blocked(self, goal: int, vertex: int, *, last: bool) -> bool:
-        """Lazy check of the move to ``vertex`` of ``goal`` (and home from it, for the last goal)."""
-        graph, (g0, v0) = self.oracle.graph, self.state.position
-        with numba_threads(self.oracle.threads):
-            if graph.collides(g0, np.array([v0]), goal, np.array([vertex]))[0]:
-                return True
-            return bool(last and graph.collides(goal, np.array([vertex]), HOME, np.zeros(1, dtype=int))[0])
-
-    def _info(self) -> dict[str, Any]:
-        info = super()._info()
-        if self._blocked is not None:
-            info["blocked"] = self._blocked
-        return info
 
     def slot_of(self, goal: int, vertex: int) -> int:
         """The action that places ``goal`` at its vertex ``vertex`` of the oracle's graph (-1 if none)."""

@@ -87,6 +87,9 @@ def test_a_blocked_goal_moves_nothing_and_the_episode_goes_on(pool, monkeypatch)
     np.testing.assert_array_equal(v1.state.configuration, before)
     assert not info2["action_mask"][target] and info2["action_mask"].sum() == info["action_mask"].sum() - 1
     assert obs2["visited"].sum() == obs["visited"].sum()
+    # "blocked" belongs to the step that found the block: taking the goal again is invalid, not blocked.
+    _, _, terminated, _, info3 = v1.step(target)
+    assert terminated and info3["failure"] == "invalid_action" and "blocked" not in info3
 
 
 @pytest.mark.parametrize("name", ["GoalOrdering", "TableAngle"])
