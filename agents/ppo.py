@@ -167,10 +167,6 @@ def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
     return CallbackList([Checkpoints(), evaluation])
 
 
-#: What reading a damaged or foreign zip can raise in SB3's loader (zip, JSON, pickle and torch errors).
-#: What reading a damaged file can raise: a damaged zip or pickle can fail in any way (the long
-#: fuzz profile found UnicodeDecodeError in zip names and OverflowError in pickles).
-_LOAD_ERRORS = (Exception,)
 
 
 def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str | None = None) -> Any:
@@ -188,7 +184,7 @@ def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str
     try:
         with zipfile.ZipFile(path) as archive:
             damaged = archive.testzip()
-    except _LOAD_ERRORS as exc:
+    except Exception as exc:  # reading a damaged file can fail in any way
         raise InputError(path, "checkpoint", f"not a zip archive: truncated, or not a MaskablePPO checkpoint "
                                              f"({exception_reason(exc)})") from None  # fmt: skip
     for entry in ("data", "policy.pth"):
@@ -198,7 +194,7 @@ def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str
         raise InputError(path, damaged, "damaged zip entry (CRC check failed)")
     try:
         return MaskablePPO.load(path, env=env, device="cpu", tensorboard_log=tensorboard_log)
-    except _LOAD_ERRORS as exc:
+    except Exception as exc:  # reading a damaged file can fail in any way
         field = "observation_space" if "spaces do not match" in str(exc) else "data"
         raise InputError(path, field, f"not a MaskablePPO checkpoint of this env ({exception_reason(exc)})") from None
 

@@ -161,11 +161,6 @@ def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
     write_atomic(path, buf.getvalue())
 
 
-#: What ``torch.load`` of a damaged or foreign file can raise: torch's zip reader, pickle, truncation, and
-#: whatever a stray pickle opcode stream trips over.
-#: What reading a damaged file can raise: unpickling untrusted bytes can fail in any way
-#: (the long fuzz profile found OverflowError and UnicodeDecodeError beside the usual ones).
-_LOAD_ERRORS = (Exception,)
 
 
 def _read_state(path: str | Path) -> dict[str, Any]:
@@ -177,7 +172,7 @@ def _read_state(path: str | Path) -> dict[str, Any]:
     try:
         # mmap: tensor storages map the file instead of being allocated from sizes it declares
         state = torch.load(path, map_location="cpu", weights_only=False, mmap=True)
-    except _LOAD_ERRORS as exc:
+    except Exception as exc:  # reading a damaged file can fail in any way
         raise InputError(path, "checkpoint", f"not a readable checkpoint: truncated, or not a PyTorch file "
                                              f"({exception_reason(exc)})") from None  # fmt: skip
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:

@@ -89,15 +89,20 @@ def _check_parents(path: Path, field: str) -> None:
         raise InputError(path, field, f"cannot be created: no write permission in {parent}")
 
 
+def _path_of(path: str | os.PathLike[str], field: str) -> Path:
+    """``path`` as a :class:`Path`; an :class:`InputError` if it holds a NUL (the OS would raise ValueError)."""
+    if "\0" in str(path):
+        raise InputError(repr(str(path)), field, "a path cannot hold a NUL character")
+    return Path(path)
+
+
 def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
     """``path`` as a :class:`Path` if a file can be written there, else an :class:`InputError`.
 
     For commands to call before any long work, so that a result is never computed only to find
     it cannot be saved. Creates nothing; :func:`write_atomic` creates missing folders.
     """
-    path = Path(path)
-    if "\0" in str(path):
-        raise InputError(repr(str(path)), field, "a path cannot hold a NUL character")
+    path = _path_of(path, field)
     if path.is_dir():
         raise InputError(path, field, "is a folder, expected a file path")
     _check_parents(path, field)
@@ -108,9 +113,7 @@ def check_output_file(path: str | os.PathLike[str], field: str) -> Path:
 
 def check_output_dir(path: str | os.PathLike[str], field: str) -> Path:
     """``path`` as a :class:`Path` if it is or can become a folder we can write in, else an :class:`InputError`."""
-    path = Path(path)
-    if "\0" in str(path):
-        raise InputError(repr(str(path)), field, "a path cannot hold a NUL character")
+    path = _path_of(path, field)
     if path.exists():
         if not path.is_dir():
             raise InputError(path, field, "is a file, expected a folder")
@@ -164,9 +167,7 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
 
 def read_json(path: str | os.PathLike[str]) -> Any:
     """Parse a JSON file; a missing file or bad JSON is an :class:`InputError`."""
-    path = Path(path)
-    if "\0" in str(path):
-        raise InputError(repr(str(path)), "", "a path cannot hold a NUL character")
+    path = _path_of(path, "")
     if not path.exists():
         raise InputError(path, "", "no such file")
     if path.is_dir():

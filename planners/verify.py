@@ -100,14 +100,13 @@ def planned_collision(solution: dict[str, Any]) -> dict[str, Any]:
     settings = settings if isinstance(settings, dict) else {}
     placed = settings.get("placement_settings")
     source = placed if isinstance(placed, dict) and "collision" in placed else settings
-    planned = {"collision": source.get("collision", "certified"), "margin": source.get("margin", 0.0)}
+    collision = source.get("collision", "certified")
     try:
-        if isinstance(planned["margin"], bool):
-            raise TypeError("margin: a number, not a bool")
-        check_collision_mode(planned["collision"], float(planned["margin"]))
+        margin = json_number(source.get("margin", 0.0))
+        check_collision_mode(collision, margin)
     except (TypeError, ValueError):
         return {"collision": "certified", "margin": 0.0}
-    return {"collision": planned["collision"], "margin": float(planned["margin"])}
+    return {"collision": collision, "margin": margin}
 
 
 def verify_solution(

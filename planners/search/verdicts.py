@@ -19,13 +19,12 @@ import hashlib
 import io
 import json
 import os
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from armtable.planners.cell.moves import VERDICT_VERSION
-from armtable.planners.fileio import write_atomic
+from armtable.planners.fileio import check_zip_sizes, write_atomic
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search.graph import HOME, VIA, SearchGraph
 
@@ -61,6 +60,7 @@ class VerdictStore:
         if not path.is_file():
             return {}
         try:
+            check_zip_sizes(path, "verdicts")  # a damaged size must not be allocated (npz is a zip)
             with np.load(path) as data:
                 out = {}
                 for name in data.files:
@@ -68,8 +68,8 @@ class VerdictStore:
                         ga, gb = (int(x) for x in name[2:].split("_"))
                         out[(ga, gb)] = (data[name], data[f"v_{name[2:]}"])
                 return out
-        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
-            return {}  # a damaged cache file costs only a recomputation
+        except Exception:  # a damaged cache file can fail in any way; it costs only a recomputation
+            return {}
 
     def load(self, graph: SearchGraph, key: str) -> int:
         """Put the stored verdicts of ``key`` into ``graph``; returns how many were loaded."""
