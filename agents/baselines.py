@@ -76,7 +76,7 @@ class GreedyMoveOrder(Planner):
     degrees and every IK branch, the graph that ``gm`` and ``dm`` place orders on): the next goal
     is the unvisited one whose cheapest collision-free move from the current configuration is the
     quickest (ties: lowest goal index), the last one needs a collision-free move home, then home.
-    It is what playing ``armtable/GoalOrdering-v0`` by
+    It is what playing ``armtable/GoalOrdering-v1`` (or ``-v0``) by
     :func:`armtable.envs.goal_ordering.greedy_move_action` gives. The plan has its path (placement
     ``"agent"``), and the order may be placed by any planner method too (``replaceable``); ``gm``
     gives the same path back. At a dead end (no unvisited goal reachable) the plan has no path and
