@@ -5,9 +5,9 @@ where the agent also chose the configurations, the path. Orders without a path a
 :func:`armtable.agents.evaluate.place` with a planner method (``gm``, ``dm``, ``rs_dm1``, ...). Kinds:
 
 - :class:`PointerAgent` - the attention model (:mod:`armtable.agents.attention`): ``greedy`` decoding, or
-  ``sample`` decoding of ``samples`` orders, the one shortest on the move-time matrix kept;
-- :class:`PPOOrderingAgent` - MaskablePPO on ``GoalOrdering-v0``: the policy's actions, with the
-  env's action masks; ``sample`` draws ``samples`` episodes and keeps the shortest;
+  ``sample`` decoding of ``samples`` orders, the one whose GM placement is quickest kept;
+- :class:`PPOOrderingAgent` - MaskablePPO on ``GoalOrdering-v1`` (or ``-v0``, as trained): the policy's
+  actions, with the env's action masks; ``sample`` draws ``samples`` episodes and keeps the shortest;
 - :class:`PPOTableAngleAgent` - MaskablePPO on ``TableAngle-v0``: the paper's first order, the
   policy's table angles and IK branches (its own path: no placement);
 
@@ -32,22 +32,40 @@ from armtable.agents.planner import DECODES, Plan, Planner, check_decode
 from armtable.planners.fileio import InputError
 from armtable.planners.problem.instance import Instance
 
-__all__ = ["REPOSITORY_ROOT", "PPOOrderingAgent", "PPOTableAngleAgent", "PointerAgent", "load_agent", "resolve_planner"]
+__all__ = [
+    "REPOSITORY_ROOT",
+    "SELECTIONS",
+    "PPOOrderingAgent",
+    "PPOTableAngleAgent",
+    "PointerAgent",
+    "gm_working_times",
+    "load_agent",
+    "resolve_planner",
+]
 
 class PointerAgent(Planner):
-    """The attention model of a ``.pt`` checkpoint (:func:`armtable.agents.reinforce.load_attention`)."""
+    """The attention model of a ``.pt`` checkpoint (:func:`armtable.agents.reinforce.load_attention`).
+
+    ``select``: how ``sample`` decoding picks its one order among the samples: ``"gm"`` (the
+    default) by the working time T of GM's placement of each (the env's true cost, one search
+    graph for all samples), ``"matrix"`` by the tour length on the cheapest-move matrix the
+    model was trained on (the 0.3 behaviour: cheaper, blind to collisions and to the table).
+    """
 
     name = "pointer"
     decodes = DECODES
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, select: str = "gm") -> None:
         from armtable.agents.reinforce import load_attention
 
-        self.path = Path(path)
+        if select not in SELECTIONS:
+            raise ValueError(f"select must be one of {SELECTIONS}, got {select!r}")
+        self.path, self.select = Path(path), select
         self.model, self.meta = load_attention(self.path)
 
     def describe(self) -> dict[str, Any]:
-        return {"planner": self.name, "checkpoint": str(self.path), "train_steps": self.meta.get("steps")}
+        return {"planner": self.name, "checkpoint": str(self.path), "train_steps": self.meta.get("steps"),
+                "select": self.select}  # fmt: skip
 
     @torch.no_grad()
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
@@ -58,9 +76,33 @@ class PointerAgent(Planner):
         else:
             generator = torch.Generator().manual_seed(int(seed))
             out = self.model.decode(collate([tensors] * samples), greedy=False, generator=generator)
-        best = int(torch.argmin(out.cost))
-        order = out.orders[best]
-        return Plan([int(g) for g in order[order >= 0]], stats={"matrix_tour_s": float(out.cost[best])})
+        orders = [[int(g) for g in o[o >= 0]] for o in out.orders]
+        stats: dict[str, Any] = {}
+        if decode == "sample" and self.select == "gm":
+            placed = gm_working_times(instance, orders)
+            best = int(np.argmin(placed))
+            stats["gm_working_time_s"] = float(placed[best])
+        else:
+            best = int(torch.argmin(out.cost))
+        stats["matrix_tour_s"] = float(out.cost[best])
+        return Plan(orders[best], stats=stats)
+
+
+#: How sampled decoding chooses among its samples (:class:`PointerAgent`).
+SELECTIONS = ("gm", "matrix")
+
+
+def gm_working_times(instance: Instance, orders: list[list[int]]) -> np.ndarray:
+    """``(len(orders),)``: the working time T (s) of GM's placement of each order (inf: no placement).
+
+    One :class:`~armtable.planners.methods.paper.Solver` (one search graph, its collision
+    verdicts shared) for all the orders.
+    """
+    from armtable.planners.methods.paper import Solver, SolverOptions
+
+    solver = Solver(instance, SolverOptions(method="gm"))
+    results = [solver.solve_order(order) for order in orders]
+    return np.array([r.working_time if r.path is not None else np.inf for r in results])
 
 
 class _PPOAgent(Planner):
@@ -118,7 +160,11 @@ class _PPOAgent(Planner):
 
 
 class PPOOrderingAgent(_PPOAgent):
-    """MaskablePPO on ``GoalOrdering-v0``: the order is the policy's; placement is left to a planner method."""
+    """MaskablePPO on ``GoalOrdering-v1`` (v0 if its observation has no ``move_exact``): the order is the policy's.
+
+    Placement is left to a planner method; the env's own placement is GM's rule, so the
+    episode's T (``stats["episode_working_time_s"]``) is what ``gm`` gives the order.
+    """
 
     name = "ppo_order"
 
@@ -126,7 +172,8 @@ class PPOOrderingAgent(_PPOAgent):
         from armtable.envs.generator import FixedInstanceGenerator
         from armtable.envs.goal_ordering import GoalOrderingEnv
 
-        return GoalOrderingEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals)
+        checks = "lazy" if "move_exact" in self.model.observation_space.spaces else "eager"  # v1 or v0
+        return GoalOrderingEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals, checks=checks)
 
 
 class PPOTableAngleAgent(_PPOAgent):

@@ -1,22 +1,36 @@
-"""MaskablePPO (sb3-contrib) on the armtable envs, with the masks of their ``action_masks()``.
+"""MaskablePPO (sb3-contrib) on the armtable v1 envs, with the masks of their ``action_masks()``.
 
 Training objects come from a pool (:class:`armtable.envs.generator.RandomInstanceGenerator` with
-``pool_seed``), evaluation episodes from a second pool (``pool_seed + 1``); neither uses the
-seeds of the held-out test objects. ``max_goals`` fixes the padded observation size, so a
-policy trained on small objects runs on objects up to that size (75: the paper's largest).
+``pool_seed``; ``distribution="mixed"``: a :class:`~armtable.envs.generator.MixtureGenerator` of
+the paper-like objects and of objects with uneven face counts and random tool spin, see
+:func:`training_generator`), validation episodes from a second pool (``pool_seed + 1``);
+neither uses the seeds of the held-out test objects. Model selection looks at the validation
+pool only. ``max_goals`` fixes the padded observation size.
+
+``policy="attention"`` (GoalOrdering only, the default there) is
+:class:`armtable.agents.goal_attention.GoalAttentionPolicy`: one shared head scores every goal,
+so one policy serves any N up to ``max_goals``. It starts from behaviour cloning of the
+``greedy_move`` teacher (:mod:`armtable.agents.imitation`: ``imitation_episodes`` teacher
+episodes, ``imitation_epochs`` epochs), evaluated on the validation pool before PPO begins:
+``best_model.zip`` is the best of the cloned policy and every PPO evaluation. ``policy="mlp"``
+is SB3's ``MultiInputPolicy`` over the padded observation (TableAngle's only choice today).
 
 A run directory holds ``config.json``, ``checkpoints/ppo_<steps>_steps.zip`` (every
-``checkpoint_freq`` steps), ``best_model.zip`` (sb3-contrib's ``MaskableEvalCallback``: the best
-mean evaluation return; what evaluation loads), ``final.zip``, ``summary.json`` and TensorBoard
-logs under ``tb/``. ``resume`` continues from any of these zips, counting its steps. Ctrl-C stops
-after saving ``interrupted.zip``. Every zip is written atomically (:func:`save_model`), so a
-kill at any moment leaves only complete checkpoints; :func:`load_model` refuses a damaged or
-foreign file with an :class:`~armtable.planners.fileio.InputError` naming it.
+``checkpoint_freq`` steps), ``best_model.zip`` (the best mean validation return: what
+evaluation loads), ``final.zip``, ``summary.json`` (with the validation pool's T of the teacher
+and of the cloned policy), ``evaluations.npz`` (SB3's validation returns against steps: the
+learning curve), the persisted collision verdicts of the pool objects under ``verdicts/``
+(unless ``verdict_cache`` names another folder) and TensorBoard logs under ``tb/``. ``resume``
+continues from any of these zips, counting its steps. Ctrl-C stops after saving
+``interrupted.zip``. Every zip is written atomically (:func:`save_model`), so a kill at any
+moment leaves only complete checkpoints; :func:`load_model` refuses a damaged or foreign file
+with an :class:`~armtable.planners.fileio.InputError` naming it.
 """
 
 from __future__ import annotations
 
 import io
+import json
 import sys
 import time
 import zipfile
@@ -24,65 +38,162 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, write_atomic, write_json
 
-__all__ = ["ENV_NAMES", "PPOConfig", "load_model", "make_env", "save_model", "train_ppo"]
+__all__ = ["DISTRIBUTIONS", "ENV_NAMES", "PPOConfig", "load_model", "make_env", "save_model", "train_ppo",
+           "training_generator"]  # fmt: skip
 
 #: ``--env`` names of ``armtable train`` and their Gymnasium ids.
-ENV_NAMES: dict[str, str] = {"goal_ordering": "armtable/GoalOrdering-v0", "table_angle": "armtable/TableAngle-v0"}
+ENV_NAMES: dict[str, str] = {"goal_ordering": "armtable/GoalOrdering-v1", "table_angle": "armtable/TableAngle-v1"}
+
+#: Training distributions (:func:`training_generator`).
+DISTRIBUTIONS = ("paper", "mixed")
+
+#: Face weights of the uneven components of ``distribution="mixed"`` (the held-out "uneven"
+#: objects of the learning suite use other weights).
+UNEVEN_FACE_WEIGHTS: tuple[dict[str, float], ...] = (
+    {"top": 4.0, "+x": 1.0, "-x": 1.0, "+y": 1.0, "-y": 1.0},
+    {"top": 1.0, "+x": 3.0, "-x": 0.5, "+y": 2.0, "-y": 0.5},
+)
 
 
 @dataclass(frozen=True)
 class PPOConfig:
-    """Settings of :func:`train_ppo` (PPO's own are SB3's names)."""
+    """Settings of :func:`train_ppo` (PPO's own are SB3's names).
+
+    policy : ``"attention"`` (GoalOrdering) or ``"mlp"``; ``"auto"``: attention where it applies.
+    distribution : ``"paper"`` (even faces, fixed tool spin) or ``"mixed"`` (see :func:`training_generator`).
+    imitation_episodes / imitation_epochs / imitation_lr : behaviour cloning of ``greedy_move``
+        before PPO (attention policy only; 0 episodes: none).
+    n_envs : episodes stepped side by side (SB3 ``DummyVecEnv``; one process).
+    verdict_cache : folder of the persisted collision verdicts ("": the run's ``verdicts/``).
+    instances : instance JSON files or folders of them (``armtable generate``) to train on
+        instead of a random pool ("": the pool); validation then plays these same objects, and
+        ``pool_size``, ``eval_pool_size``, ``pool_seed``, ``distribution`` and ``n_goals`` are not used.
+    """
 
     env: str = "goal_ordering"
     timesteps: int = 20_000
     seed: int = 0
-    n_goals: tuple[int, int] = (10, 25)
+    n_goals: tuple[int, int] = (10, 75)
     max_goals: int = 75
-    pool_size: int = 64
-    eval_pool_size: int = 8
+    policy: str = "auto"
+    distribution: str = "mixed"
+    pool_size: int = 96
+    eval_pool_size: int = 16
     pool_seed: int = 7100
-    n_steps: int = 512
-    batch_size: int = 64
-    n_epochs: int = 5
-    learning_rate: float = 3e-4
+    n_envs: int = 4
+    n_steps: int = 256
+    batch_size: int = 128
+    n_epochs: int = 4
+    learning_rate: float = 1e-4
+    clip_range: float = 0.1
+    ent_coef: float = 0.0
+    target_kl: float = 0.03
     gamma: float = 1.0
-    eval_freq: int = 2_000
-    checkpoint_freq: int = 5_000
+    gae_lambda: float = 0.95
+    imitation_episodes: int = 384
+    imitation_epochs: int = 12
+    imitation_lr: float = 1e-3
+    embed_dim: int = 64
+    eval_freq: int = 1_024
+    checkpoint_freq: int = 4_096
+    verdict_cache: str = ""
+    instances: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.env not in ENV_NAMES:
             raise ValueError(f"env must be one of {list(ENV_NAMES)}, got {self.env!r}")
+        if self.policy not in ("auto", "attention", "mlp"):
+            raise ValueError(f"policy must be 'auto', 'attention' or 'mlp', got {self.policy!r}")
+        if self.policy == "attention" and self.env != "goal_ordering":
+            raise ValueError("policy 'attention' is for env goal_ordering; table_angle trains 'mlp'")
+        if self.distribution not in DISTRIBUTIONS:
+            raise ValueError(f"distribution must be one of {list(DISTRIBUTIONS)}, got {self.distribution!r}")
         if not 1 <= self.n_goals[0] <= self.n_goals[1] <= self.max_goals:
             raise ValueError(f"n_goals must be a range (low, high), 1 <= low <= high <= max_goals, got {self.n_goals}")
-        counts = ("timesteps", "max_goals", "pool_size", "eval_pool_size", "n_steps", "batch_size", "n_epochs",
-                  "eval_freq", "checkpoint_freq")  # fmt: skip
+        counts = ("timesteps", "max_goals", "pool_size", "eval_pool_size", "n_envs", "n_steps", "batch_size",
+                  "n_epochs", "eval_freq", "checkpoint_freq", "imitation_epochs", "embed_dim")  # fmt: skip
         for name in counts:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if not self.learning_rate > 0:
-            raise ValueError(f"learning_rate must be > 0, got {self.learning_rate}")
-        if not 0 <= self.gamma <= 1:
-            raise ValueError(f"gamma must be in [0, 1], got {self.gamma}")
+        if self.imitation_episodes < 0:
+            raise ValueError(f"imitation_episodes must be >= 0, got {self.imitation_episodes}")
+        for name in ("learning_rate", "imitation_lr", "clip_range", "target_kl"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if not self.ent_coef >= 0:
+            raise ValueError(f"ent_coef must be >= 0, got {self.ent_coef}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0 <= getattr(self, name) <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+
+    @property
+    def policy_kind(self) -> str:
+        """``"attention"`` or ``"mlp"``: what ``"auto"`` means for this env."""
+        if self.policy != "auto":
+            return self.policy
+        return "attention" if self.env == "goal_ordering" else "mlp"
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
         out["n_goals"] = list(self.n_goals)
+        out["instances"] = list(self.instances)
         return out
 
 
-def make_env(config: PPOConfig, pool_seed: int, pool_size: int) -> Any:
-    """One env of ``config.env`` over a pool of random objects, in a ``Monitor`` (episode returns)."""
+def training_generator(config: PPOConfig, pool_seed: int, pool_size: int) -> Any:
+    """The pool of ``pool_size`` objects (seed ``pool_seed``) that ``config`` trains or validates on.
+
+    ``"paper"``: :class:`~armtable.envs.generator.RandomInstanceGenerator` (even faces, fixed tool
+    spin). ``"mixed"``: half of those, a quarter each of the two :data:`UNEVEN_FACE_WEIGHTS`
+    with random tool spin; one pool per component (seeds ``pool_seed``, ``pool_seed + 100``,
+    ``pool_seed + 200``), sizes in that proportion.
+    """
+    from armtable.envs.generator import FixedInstanceGenerator, MixtureGenerator, RandomInstanceGenerator
+
+    if config.instances:
+        return FixedInstanceGenerator(_load_instances(config.instances))
+    if config.distribution == "paper":
+        return RandomInstanceGenerator(config.n_goals, pool_size=pool_size, pool_seed=pool_seed)
+    quarter = max(1, pool_size // 4)
+    parts = [RandomInstanceGenerator(config.n_goals, pool_size=max(1, pool_size - 2 * quarter), pool_seed=pool_seed)]
+    for k, weights in enumerate(UNEVEN_FACE_WEIGHTS):
+        parts.append(RandomInstanceGenerator(config.n_goals, face_weights=weights, random_spin=True,
+                                             pool_size=quarter, pool_seed=pool_seed + 100 * (k + 1)))  # fmt: skip
+    return MixtureGenerator(parts, weights=[2.0, 1.0, 1.0])
+
+
+def _load_instances(specs: tuple[str, ...]) -> list[Any]:
+    """The instances of ``specs`` (files, folders of ``*.json``, or paper object names), in order."""
+    from armtable.planners.problem.generator import resolve_instance
+
+    paths: list[str] = []
+    for spec in specs:
+        folder = Path(spec)
+        if folder.is_dir():
+            found = sorted(str(f) for f in folder.glob("*.json"))
+            if not found:
+                raise InputError(folder, "instances", "folder holds no .json instance files")
+            paths += found
+        else:
+            paths.append(spec)
+    return [resolve_instance(p) for p in paths]
+
+
+def make_env(config: PPOConfig, pool_seed: int, pool_size: int, *, oracles: Any | None = None,
+             verdict_cache: str | Path | None = None) -> Any:  # fmt: skip
+    """One env of ``config.env`` over a pool of objects (:func:`training_generator`), in a ``Monitor``."""
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
     import armtable.envs  # noqa: F401  (registers the ids)
-    from armtable.envs.generator import RandomInstanceGenerator
 
-    generator = RandomInstanceGenerator(config.n_goals, pool_size=pool_size, pool_seed=pool_seed)
-    env = gym.make(ENV_NAMES[config.env], generator=generator, max_goals=config.max_goals)
+    generator = training_generator(config, pool_seed, pool_size)
+    env = gym.make(ENV_NAMES[config.env], generator=generator, max_goals=config.max_goals, oracles=oracles,
+                   verdict_cache=None if oracles is not None else verdict_cache)  # fmt: skip
     return Monitor(env)
 
 
@@ -92,31 +203,54 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     A ``resume`` file that is not a checkpoint of this env is an :class:`InputError`, raised
     before anything is written to ``out``.
     """
+    import torch
     from sb3_contrib import MaskablePPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
+    from armtable.envs.oracle import OraclePool
+
     out = Path(out)
-    train_env = DummyVecEnv([lambda: make_env(config, config.pool_seed, config.pool_size)])
-    eval_env = DummyVecEnv([lambda: make_env(config, config.pool_seed + 1, config.eval_pool_size)])
+    cache = Path(config.verdict_cache) if config.verdict_cache else out / "verdicts"
+    oracles = OraclePool(max(64, config.pool_size + config.eval_pool_size), verdict_cache=cache)
+    train_env = DummyVecEnv([lambda: make_env(config, config.pool_seed, config.pool_size, oracles=oracles)
+                             for _ in range(config.n_envs)])  # fmt: skip
     train_env.seed(config.seed)
-    eval_env.seed(config.seed + 1)
+    val_generator = training_generator(config, config.pool_seed + 1, config.eval_pool_size)
+    validation = _Validation(make_env(config, config.pool_seed + 1, config.eval_pool_size, oracles=oracles),
+                             pool_instances(val_generator))  # fmt: skip
     tb = _tensorboard(out)
+    attention = config.policy_kind == "attention"
     if resume is not None:
         model = load_model(resume, env=train_env, tensorboard_log=tb)
     else:
+        from armtable.agents.goal_attention import GoalAttentionPolicy
+
+        torch.manual_seed(config.seed)
         model = MaskablePPO(
-            "MultiInputPolicy", train_env, n_steps=config.n_steps, batch_size=config.batch_size,
-            n_epochs=config.n_epochs, learning_rate=config.learning_rate, gamma=config.gamma, seed=config.seed,
-            tensorboard_log=tb, device="cpu", verbose=0,
+            GoalAttentionPolicy if attention else "MultiInputPolicy", train_env, n_steps=config.n_steps,
+            batch_size=config.batch_size, n_epochs=config.n_epochs, learning_rate=config.learning_rate,
+            clip_range=config.clip_range, ent_coef=config.ent_coef, target_kl=config.target_kl, gamma=config.gamma,
+            gae_lambda=config.gae_lambda, seed=config.seed, tensorboard_log=tb, device="cpu", verbose=0,
+            policy_kwargs={"embed_dim": config.embed_dim} if attention else None,
         )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", {"algo": "ppo", **config.to_dict()})
-    callbacks = _callbacks(config, out, eval_env)
-    remaining = max(0, config.timesteps - model.num_timesteps)
+    summary: dict[str, Any] = {"algo": "ppo", "env": config.env, "policy_class": type(model.policy).__name__}
     started = time.perf_counter()
+    curve: list[dict[str, float]] = []
+    if (out / "learning_curve.json").is_file() and resume is not None:
+        curve = [p for p in json.loads((out / "learning_curve.json").read_text()) if p["steps"] <= model.num_timesteps]
+    if resume is None:
+        summary.update(_teacher_and_clone(config, model, out, validation, progress))
+        if "validation_return_cloned" in summary:
+            curve.append({"steps": 0, "mean_return": summary["validation_return_cloned"],
+                          **summary["validation_cloned"]})  # fmt: skip
+            write_json(out / "learning_curve.json", curve)
+    callback = _callbacks(config, out, validation, curve)
+    remaining = max(0, config.timesteps - model.num_timesteps)
     interrupted = False
     try:
-        model.learn(remaining, callback=callbacks, progress_bar=progress, reset_num_timesteps=resume is None,
+        model.learn(remaining, callback=callback, progress_bar=progress, reset_num_timesteps=resume is None,
                     tb_log_name="ppo")  # fmt: skip
     except KeyboardInterrupt:
         interrupted = True
@@ -125,10 +259,45 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     save_model(model, out / ("interrupted.zip" if interrupted else "final.zip"))
     if not (out / "best_model.zip").exists():
         save_model(model, out / "best_model.zip")
-    summary = {"algo": "ppo", "env": config.env, "timesteps": int(model.num_timesteps), "wall_s": wall,
-               "interrupted": interrupted, "policy": str(out / "best_model.zip")}  # fmt: skip
+    oracles.save()
+    best = max(curve, key=lambda p: p["mean_return"], default=None)
+    summary.update(timesteps=int(model.num_timesteps), wall_s=wall, interrupted=interrupted,
+                   policy=str(out / "best_model.zip"), best=best)  # fmt: skip
     write_json(out / "summary.json", summary)
     return summary
+
+
+def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Validation, progress: bool
+                       ) -> dict[str, Any]:  # fmt: skip
+    """The teacher's validation return, and (attention policy) behaviour cloning of it, the clone saved as best.
+
+    Returns the summary entries: ``validation_return_teacher`` (and ``validation_teacher``: mean
+    T, finished share); with cloning also ``validation_return_cloned``, ``validation_cloned``,
+    ``imitation`` (the last epoch's losses and accuracy) and ``imitation_steps``.
+    """
+    from armtable.agents.imitation import collect_demonstrations, pretrain
+    from armtable.envs.goal_ordering import greedy_move_action
+
+    if config.env != "goal_ordering":
+        return {}
+    teacher = validation.returns(lambda obs, env: greedy_move_action(env)).mean()
+    entries: dict[str, Any] = {"validation_return_teacher": float(teacher), "validation_teacher": validation.last}
+    if progress:
+        print(f"greedy_move on the validation pool: mean return {teacher:.4f}", file=sys.stderr, flush=True)
+    if config.policy_kind != "attention" or config.imitation_episodes == 0:
+        return entries
+    train = make_env(config, config.pool_seed, config.pool_size, oracles=validation.env.unwrapped.oracles)
+    demo = collect_demonstrations(train, greedy_move_action, config.imitation_episodes, seed=config.seed * 100_003,
+                                  progress=progress)  # fmt: skip
+    stats = pretrain(model.policy, demo, epochs=config.imitation_epochs, lr=config.imitation_lr, seed=config.seed,
+                     progress=progress)  # fmt: skip
+    cloned = validation.run(model)
+    if progress:
+        print(f"cloned policy on the validation pool: mean return {cloned:.4f}", file=sys.stderr, flush=True)
+    save_model(model, out / "best_model.zip")
+    entries.update(validation_return_cloned=cloned, validation_cloned=validation.last, imitation=stats,
+                   imitation_steps=len(demo))  # fmt: skip
+    return entries
 
 
 def save_model(model: Any, path: str | Path) -> Path:
@@ -142,31 +311,80 @@ def save_model(model: Any, path: str | Path) -> Path:
     return write_atomic(path, buffer.getvalue())
 
 
-def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
-    """Checkpoints every ``checkpoint_freq`` steps and the best model of each evaluation, all written atomically.
+def _callbacks(config: PPOConfig, out: Path, validation: Any, curve: list[dict[str, float]]) -> Any:
+    """Checkpoints every ``checkpoint_freq`` steps and a validation every ``eval_freq``, all written atomically.
 
-    The checkpoint names are SB3's ``CheckpointCallback``'s (``ppo_<steps>_steps.zip``) and the
-    evaluation is sb3-contrib's ``MaskableEvalCallback``; both would ``model.save(path)`` in place.
+    The checkpoint names are SB3's ``CheckpointCallback``'s (``ppo_<steps>_steps.zip``). The
+    validation plays every object of the validation pool once with the deterministic policy;
+    a new best mean return saves ``best_model.zip``; each point is appended to ``curve`` and
+    ``learning_curve.json`` and logged to TensorBoard (``validation/mean_return``).
     """
-    from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+    from stable_baselines3.common.callbacks import BaseCallback
 
-    class Checkpoints(BaseCallback):
+    class Callback(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.last_validation = self.last_checkpoint = 0
+
         def _on_step(self) -> bool:
-            if self.n_calls % config.checkpoint_freq == 0:
-                save_model(self.model, out / "checkpoints" / f"ppo_{self.num_timesteps}_steps.zip")
+            steps = self.num_timesteps
+            if steps - self.last_checkpoint >= config.checkpoint_freq:
+                self.last_checkpoint = steps
+                save_model(self.model, out / "checkpoints" / f"ppo_{steps}_steps.zip")
+            if steps - self.last_validation >= config.eval_freq:
+                self.last_validation = steps
+                mean = validation.run(self.model)
+                best = max((p["mean_return"] for p in curve), default=-np.inf)
+                curve.append({"steps": steps, "mean_return": mean, **validation.last})
+                write_json(out / "learning_curve.json", curve)
+                self.logger.record("validation/mean_return", mean)
+                if mean > best:
+                    save_model(self.model, out / "best_model.zip")
             return True
 
-    class SaveBest(BaseCallback):  # called by the evaluation on a new best mean return
-        def _on_step(self) -> bool:
-            save_model(self.model, out / "best_model.zip")
-            return True
-
-    evaluation = MaskableEvalCallback(eval_env, n_eval_episodes=config.eval_pool_size, eval_freq=config.eval_freq,
-                                      callback_on_new_best=SaveBest(), deterministic=True, verbose=0)  # fmt: skip
-    return CallbackList([Checkpoints(), evaluation])
+    return Callback()
 
 
+class _Validation:
+    """Plays every object of a validation pool once (reset with ``options={"instance": ...}``)."""
+
+    def __init__(self, env: Any, instances: list[Any]) -> None:
+        self.env, self.instances = env, instances
+        self.last: dict[str, float] = {}
+
+    def returns(self, act: Any) -> np.ndarray:
+        """Returns of ``act(obs, env) -> action`` on each object; also sets :attr:`last` (mean T, finished share)."""
+        out, times = [], []
+        for instance in self.instances:
+            obs, _ = self.env.reset(options={"instance": instance})
+            done, total, info = False, 0.0, {}
+            while not done:
+                obs, reward, terminated, truncated, info = self.env.step(int(act(obs, self.env)))
+                total += float(reward)
+                done = terminated or truncated
+            out.append(total)
+            if "solution" in info:
+                times.append(info["solution"]["working_time_s"])
+        self.last = {"finished": len(times) / len(self.instances),
+                     "mean_working_time_s": float(np.mean(times)) if times else float("nan")}  # fmt: skip
+        return np.asarray(out)
+
+    def run(self, model: Any) -> float:
+        """The mean return of ``model``'s deterministic policy."""
+
+        def act(obs: dict[str, np.ndarray], env: Any) -> int:
+            return int(model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=True)[0])
+
+        return float(self.returns(act).mean())
+
+
+def pool_instances(generator: Any) -> list[Any]:
+    """Every object of a pooled generator (a mixture: of each component's pool, in order)."""
+    if hasattr(generator, "generators"):
+        return [inst for part in generator.generators for inst in pool_instances(part)]
+    if hasattr(generator, "instances"):
+        return list(generator.instances)
+    return [generator.pool_instance(i) for i in range(generator.pool_size)]
 
 
 def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str | None = None) -> Any:

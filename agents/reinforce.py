@@ -28,6 +28,7 @@ import copy
 import math
 import sys
 import time
+from collections import OrderedDict
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -45,6 +46,7 @@ from armtable.planners.fileio import InputError, check_zip_sizes, exception_reas
 
 __all__ = [
     "CHECKPOINT_FORMAT",
+    "COSTS",
     "ReinforceConfig",
     "ReinforceTrainer",
     "load_attention",
@@ -53,6 +55,9 @@ __all__ = [
 ]
 
 CHECKPOINT_FORMAT = "armtable-attention/1"
+
+#: What REINFORCE can minimise (:class:`ReinforceConfig` ``cost``).
+COSTS = ("matrix", "gm")
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,11 @@ class ReinforceConfig:
     keep_checkpoints : how many of the newest full checkpoints to keep.
     imitation_batches : batches of phase 1 (0: REINFORCE from the start), of
         ``batch_size * samples`` instances each.
+    cost : what REINFORCE minimises and validation measures: ``"matrix"`` (the tour length on
+        the cheapest-move matrix) or ``"gm"`` (the working time T of GM's placement of each
+        sampled order: the env's true cost, collisions and table included; slower).
+    init : a pointer checkpoint whose weights start the run ("": fresh weights), e.g. to
+        fine-tune a matrix-trained model on ``cost="gm"`` with ``imitation_batches=0``.
     """
 
     timesteps: int = 200_000
@@ -86,9 +96,13 @@ class ReinforceConfig:
     epoch_batches: int = 25
     alpha: float = 0.05
     keep_checkpoints: int = 3
+    cost: str = "matrix"
+    init: str = ""
     model: AttentionConfig = field(default_factory=AttentionConfig)
 
     def __post_init__(self) -> None:
+        if self.cost not in COSTS:
+            raise ValueError(f"cost must be one of {list(COSTS)}, got {self.cost!r}")
         if self.baseline not in ("samples", "rollout"):
             raise ValueError(f"baseline must be 'samples' or 'rollout', got {self.baseline!r}")
         if self.samples < (2 if self.baseline == "samples" else 1):
@@ -217,6 +231,40 @@ def _padded_orders(orders: list[np.ndarray]) -> torch.Tensor:
     return out
 
 
+class _PlacedCosts:
+    """GM's working time T (s) of orders on pool objects, one cached search graph per object.
+
+    ``pools`` are the training and validation generators; an order GM cannot place costs
+    :func:`armtable.envs.reward.failure_penalty` of its object (``(N + 1) * t_max``), as a
+    failed episode of the env does.
+    """
+
+    #: Search graphs kept (least recently used out): each holds its object's candidates and verdicts.
+    capacity = 160
+
+    def __init__(self, pools: list[RandomInstanceGenerator]) -> None:
+        self.pools = pools
+        self.solvers: OrderedDict[tuple[int, int], Any] = OrderedDict()
+
+    def of(self, pool: int, indices: list[int], orders: torch.Tensor) -> torch.Tensor:
+        """``(B,)`` float32: T of ``orders[b]`` (padded with -1) on object ``indices[b]`` of pool ``pool``."""
+        from armtable.envs.reward import failure_penalty
+        from armtable.planners.methods.paper import Solver, SolverOptions
+
+        out = []
+        for index, row in zip(indices, orders.tolist(), strict=True):
+            key = (pool, int(index))
+            if key not in self.solvers:
+                self.solvers[key] = Solver(self.pools[pool].pool_instance(int(index)), SolverOptions(method="gm"))
+                while len(self.solvers) > self.capacity:
+                    self.solvers.popitem(last=False)
+            self.solvers.move_to_end(key)
+            solver = self.solvers[key]
+            result = solver.solve_order([g for g in row if g >= 0])
+            out.append(result.working_time if result.path is not None else failure_penalty(solver.instance))
+        return torch.tensor(out, dtype=torch.float32)
+
+
 class ReinforceTrainer:
     """One training run of the pointer model in a run directory, split as SB3 splits ``learn``.
 
@@ -234,6 +282,11 @@ class ReinforceTrainer:
         torch.manual_seed(config.seed)
         self.rng = np.random.default_rng(config.seed)
         self.model = AttentionModel(config.model)
+        if config.init:
+            start, _ = load_attention(config.init)
+            if start.config != config.model:
+                raise InputError(config.init, "config.model", f"is {start.config}, the run's model is {config.model}")
+            self.model.load_state_dict(start.state_dict())
         self.baseline = copy.deepcopy(self.model)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=config.imitation_lr)
         self.steps, self.imitated, self.epoch, self.best_val, self.wall = 0, 0, 0, math.inf, 0.0
@@ -247,10 +300,11 @@ class ReinforceTrainer:
                  for k, size in enumerate((config.pool_size, config.val_size))]  # fmt: skip
         self.train = _pool(pools[0], "training pool", progress)
         self.val = _pool(pools[1], "validation pool", progress)
+        self.costs = _PlacedCosts(pools) if config.cost == "gm" else None
         self.experts = [expert_order(it, config.seed) for it in self.train] if config.imitation_batches else []
         self.val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1])
                                          for it in self.val]))  # fmt: skip
-        self.base_val = _greedy_costs(self.baseline, self.val, 32)
+        self.base_val = self.validation_costs(self.baseline)
         if resume is None:
             self.best_val = float(self.base_val.mean())
         self.writer = _writer(self.out)
@@ -286,6 +340,17 @@ class ReinforceTrainer:
                      rng={"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()})  # fmt: skip
         return s
 
+    def validation_costs(self, model: AttentionModel) -> np.ndarray:
+        """``(val_size,)``: the cost (``config.cost``) of ``model``'s greedy order of each validation object (s)."""
+        if self.costs is None:
+            return _greedy_costs(model, self.val, 32)
+        model.eval()
+        with torch.no_grad():
+            orders = torch.cat([model.decode(collate(self.val[i : i + 32]), greedy=True).orders
+                                for i in range(0, len(self.val), 32)])  # fmt: skip
+        model.train()
+        return self.costs.of(1, list(range(len(self.val))), orders).numpy().astype(float)
+
     def update(self, loss: torch.Tensor) -> None:
         """One optimiser step on ``loss``, gradients clipped to ``max_grad_norm``."""
         self.optimizer.zero_grad()
@@ -312,20 +377,23 @@ class ReinforceTrainer:
         """Up to ``epoch_batches`` REINFORCE batches of ``samples`` sampled tours per object (phase 2)."""
         cfg, k = self.config, self.config.samples
         for _ in range(cfg.epoch_batches):
-            items = [self.train[i] for i in self.rng.integers(len(self.train), size=cfg.batch_size) for _ in range(k)]
+            idx = [int(i) for i in self.rng.integers(len(self.train), size=cfg.batch_size) for _ in range(k)]
+            items = [self.train[i] for i in idx]
             batch = collate(items)
             sampled = self.model.decode(batch, greedy=False)
+            cost = sampled.cost.detach() if self.costs is None else self.costs.of(0, idx, sampled.orders)
             if cfg.baseline == "samples":
-                cost = sampled.cost.detach().view(-1, k)
-                base = ((cost.sum(1, keepdim=True) - cost) / (k - 1)).view(-1)
+                grouped = cost.view(-1, k)
+                base = ((grouped.sum(1, keepdim=True) - grouped) / (k - 1)).view(-1)
             else:
                 with torch.no_grad():
-                    base = self.baseline.decode(batch, greedy=True).cost
-            self.update(((sampled.cost - base) * sampled.log_prob).mean())
+                    greedy = self.baseline.decode(batch, greedy=True)
+                base = greedy.cost if self.costs is None else self.costs.of(0, idx, greedy.orders)
+            self.update(((cost - base) * sampled.log_prob).mean())
             n = int(batch.n_goals.sum())
             self.steps += n
             self.bar.update(n)
-            self.writer.add_scalar("train/cost", float(sampled.cost.mean()), self.steps)
+            self.writer.add_scalar("train/cost", float(cost.mean()), self.steps)
             if self.steps >= cfg.timesteps:
                 break
 
@@ -333,7 +401,7 @@ class ReinforceTrainer:
         """Validate greedily, update the rollout baseline, log, keep the best and the newest checkpoints."""
         cfg = self.config
         self.epoch += 1
-        cand_val = _greedy_costs(self.model, self.val, 32)
+        cand_val = self.validation_costs(self.model)
         if cfg.baseline == "rollout" and _better(cand_val, self.base_val, cfg.alpha):
             self.baseline.load_state_dict(self.model.state_dict())
             self.base_val = cand_val

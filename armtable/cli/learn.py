@@ -22,6 +22,10 @@ def _setting(source: str, key: str, value: Any, default: Any) -> Any:
         if not isinstance(value, dict):
             raise InputError(source, key, f"expected an object of settings, got {value!r}")
         return type(default)(**_settings(source, value, default, prefix=f"{key}."))
+    if isinstance(default, tuple) and not default:  # a list of paths
+        if not (isinstance(value, list) and all(isinstance(v, str) and v for v in value)):
+            raise InputError(source, key, f"expected a list of file or folder paths, got {value!r}")
+        return tuple(value)
     if isinstance(default, tuple):
         if not (isinstance(value, list) and len(value) == len(default) and all(type(v) is int for v in value)):
             raise InputError(source, key, f"expected a list of {len(default)} integers, got {value!r}")
@@ -168,7 +172,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="training budget: env steps (ppo) or decoded goals (reinforce)")
     t.add_argument("--seed", type=integer(0, MAX_SEED), help="seed of the run (default 0)")
     t.add_argument("--n-goals", type=integer(1, MAX_GOALS), nargs=2, metavar=("LOW", "HIGH"),
-                   help="N range of the training objects (default: ppo 10 25, reinforce 10 50)")
+                   help="N range of the training objects (default: ppo 10 75, reinforce 10 50)")
     t.add_argument("--config", metavar="FILE",
                    help="JSON object of the algorithm's settings: the keys of a run's config.json (PPOConfig or"
                    " ReinforceConfig fields, e.g. pool_size, checkpoint_freq, epoch_batches); --timesteps, --seed,"
