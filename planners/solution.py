@@ -17,18 +17,23 @@ The JSON form (``armtable-solution/1``, radians and seconds)::
 ``path`` rows are the table angle then joints 1..6; row 0 and the last row are home; with via
 points the path has more rows than ``N + 2`` and ``at_goal`` names the row of each goal of
 ``order``.
+
+:func:`read_order` reads a goal order back, from such a file (its ``order``) or from a plain JSON
+list of goal ids: the warm start of ``armtable solve --method joint --start-order FILE``.
 """
 
 from __future__ import annotations
 
+import os
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
+from armtable.planners.fileio import InputError, read_json, short_repr
 from armtable.planners.problem.instance import Instance
 
-__all__ = ["SOLUTION_FORMAT", "Solution", "SolveStats"]
+__all__ = ["SOLUTION_FORMAT", "Solution", "SolveStats", "check_order", "read_order"]
 
 #: The ``format`` field of a solution file.
 SOLUTION_FORMAT = "armtable-solution/1"
@@ -112,3 +117,64 @@ class Solution:
             "settings": self.settings,
             "stats": self.stats,
         }
+
+
+#: Goal ids listed one by one in a message about missing goals before the rest are counted.
+_LISTED = 5
+
+
+def check_order(value: Any, instance: Instance, source: str | os.PathLike[str], field: str = "order") -> list[int]:
+    """``value`` (goal ids) as goal indices of ``instance``; an :class:`InputError` unless a permutation.
+
+    The message names ``source``, ``field`` (``order[k]`` for one entry) and the first problem:
+    not a list, a wrong count, an entry that is not a string, an unknown or repeated id, missing ids.
+    """
+    ids = instance.goal_ids()
+    if not isinstance(value, list):
+        raise InputError(source, field, f"expected a list of goal ids, got {type(value).__name__}")
+    if len(value) != len(ids):
+        reason = f"{len(value)} goal ids, but instance {instance.name!r} has {len(ids)} goals"
+        raise InputError(source, field, reason)
+    index = {gid: i for i, gid in enumerate(ids)}
+    seen: dict[str, int] = {}
+    order: list[int] = []
+    for k, gid in enumerate(value):
+        where = f"{field}[{k}]"
+        if not isinstance(gid, str):
+            raise InputError(source, where, f"expected a goal id (a string), got {short_repr(gid)}")
+        if gid not in index:
+            raise InputError(source, where, f"unknown goal id {short_repr(gid)} (not in instance {instance.name!r})")
+        if gid in seen:
+            raise InputError(source, where, f"goal id {short_repr(gid)} repeated (also {field}[{seen[gid]}])")
+        seen[gid] = k
+        order.append(index[gid])
+    return order  # N distinct known ids: a permutation (no id can be missing)
+
+
+def read_order(path: str | os.PathLike[str], instance: Instance) -> list[int]:
+    """The goal order (goal indices of ``instance``) stored in the JSON file ``path``.
+
+    The file is a solution (``armtable-solution/1``, as ``armtable solve`` and ``armtable
+    evaluate`` write it: its ``order``, the goal ids in visiting order; ``at_goal`` gives their
+    path rows and is not needed) of this instance, or a JSON list of the instance's goal ids
+    (:meth:`Instance.goal_ids`). Anything else is a one-line :class:`InputError` naming the file
+    and the field: a solution of another instance (its ``instance`` name, or its goal count),
+    another format, or an order that is not a permutation of the goals (:func:`check_order`).
+    """
+    data = read_json(path)
+    if isinstance(data, list):
+        return check_order(data, instance, path)
+    if not isinstance(data, dict):
+        kind = type(data).__name__
+        raise InputError(path, "", f"expected a solution ({SOLUTION_FORMAT}) or a JSON list of goal ids, got {kind}")
+    if data.get("format") != SOLUTION_FORMAT:
+        raise InputError(path, "format", f"expected {SOLUTION_FORMAT!r} (or a list of goal ids), "
+                                         f"got {short_repr(data.get('format'))}")  # fmt: skip
+    if "instance" not in data:
+        raise InputError(path, "instance", "missing (a solution names the instance it solves)")
+    if data["instance"] != instance.name:
+        reason = f"the solution is for {short_repr(data['instance'])}, not {instance.name!r}"
+        raise InputError(path, "instance", reason)
+    if "order" not in data:
+        raise InputError(path, "order", "missing")
+    return check_order(data["order"], instance, path)

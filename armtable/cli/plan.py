@@ -129,7 +129,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin")
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin", "start_method", "start_time_limit")
 
 
 def _solve_options(args: argparse.Namespace) -> object:
@@ -143,7 +143,15 @@ def _solve_options(args: argparse.Namespace) -> object:
     except ValueError as exc:
         raise InputError(where, "--method", str(exc)) from None
     known = {f.name for f in dataclasses.fields(spec.options)}
+    if args.start_order is not None and "start_order" not in known:
+        raise InputError(where, "--start-order", f"only for --method joint ({args.method} builds its own orders)")
+    if args.no_matrix_start and "matrix_start" not in known:
+        raise InputError(where, "--no-matrix-start", f"only for --method joint, not {args.method}")
     fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known}
+    if args.no_matrix_start:
+        fields["matrix_start"] = False
+    if args.start_order is not None:
+        fields["start_order"] = (0,)  # a placeholder for the checks; _cmd_solve reads the file with the instance
     for name in _METHOD_FIELDS:
         value, flag = getattr(args, name), "--" + name.replace("_", "-")
         if value in (None, False):
@@ -167,6 +175,11 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     options = _solve_options(args)
     check_output_file(args.out, "--out")  # before the work: a result that cannot be saved is lost
     instance = resolve_instance(args.instance)
+    if args.start_order is not None:
+        from armtable.planners.solution import read_order
+
+        order = tuple(read_order(args.start_order, instance))
+        options = dataclasses.replace(options, start_order=order)
     progress = None if args.quiet else stderr_progress
     stderr_progress(f"solving {instance.name} (N={instance.n_goals}) with {args.method}, limit {args.time_limit:g} s")
     graph = graph_for(instance, options)  # one graph for the method and the bound
@@ -271,6 +284,8 @@ def _method_help() -> str:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the planning subcommands to ``sub`` (each leaf sets ``func``)."""
+    from armtable.planners.methods.paper import METHODS
+
     g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
     g.add_argument("kind", choices=["paper", "random"])
     g.add_argument("--out", required=True, help="folder (paper) or file/folder (random)")
@@ -319,6 +334,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=integer(0, 10**9),
         help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
     )
+    so.add_argument("--start-order", metavar="FILE",
+                    help="joint: a warm start, the goal order of FILE: a solution JSON of this instance (as solve"
+                    " and evaluate write) or a JSON list of its goal ids; searched first, and the result is never"
+                    " above its T (with --start-method none --no-matrix-start the whole time goes to it)")  # fmt: skip
+    so.add_argument("--start-method", choices=[*METHODS, "none"],
+                    help="joint: the Table II pipeline whose result is a start (default dm), or none")
+    so.add_argument("--start-time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True),
+                    help="joint: time limit of the starting pipeline in s (default half of --time-limit)")
+    so.add_argument("--no-matrix-start", action="store_true",
+                    help="joint: no start from LKH's tour on the cheapest-move matrix")
     so.add_argument("--collision", choices=["certified", "sampled"],
                     help="what a collision-free move is: certified (every configuration of the move; the default)"
                     " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip

@@ -7,7 +7,11 @@ DM over all table angles and IK branches of the order.
 
 1. **Starts.** The paper's pipeline result (``start_method``, DM by default) and LKH's tour on
    the cheapest-move matrix (the lower bound's matrix, which sees the table's rotation) placed
-   by DM. Each start is taken to a local optimum; the best is the incumbent.
+   by DM; and a warm start, ``start_order`` (e.g. an agent's order, ``armtable solve
+   --start-order FILE``), placed by DM before the others and searched first. Each start is taken
+   to a local optimum; the best is the incumbent. ``start_method="none"`` skips the pipeline and
+   ``matrix_start=False`` the matrix tour, so that a warm-started run spends its whole time limit
+   on local search from the given order (the pipeline takes half the limit by default).
 2. **Local search, configuration tours.** With every goal's configuration fixed to the one DM
    chose, the best order is a plain symmetric TSP over N + 1 fixed configurations: move times
    by eq. (3), colliding straight moves penalised. LKH (elkai) solves it; DM then re-chooses the
@@ -22,7 +26,8 @@ DM over all table angles and IK branches of the order.
    survivors.
 4. **Kicks.** A double bridge (three random cuts, the segments swapped) of the incumbent, placed
    by DM and taken to a local optimum; kept if it beats the incumbent. Until the time limit or
-   ``max_kicks``; Ctrl-C keeps the incumbent.
+   ``max_kicks``; Ctrl-C keeps the incumbent. The time limit or Ctrl-C inside a local search
+   keeps the best order that search had reached.
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
 (cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
@@ -51,9 +56,12 @@ from armtable.planners.ordering import matrix_tour_order
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
 from armtable.planners.search.matrix import goal_distance_matrix
-from armtable.planners.solution import Solution
+from armtable.planners.solution import Solution, SolveStats
 
-__all__ = ["JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
+__all__ = ["START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
+
+#: What ``JointOptions.start_method`` takes: a Table II method, or ``"none"`` (no pipeline start).
+START_METHODS: tuple[str, ...] = (*METHODS, "none")
 
 
 @dataclass(frozen=True)
@@ -62,8 +70,11 @@ class JointOptions:
 
     time_limit : seconds for the whole method, the starting pipeline included.
     seed : seed of the kicks, the segment-move order and LKH (the starting pipeline's too).
-    start_method : the paper method whose result is the first start (``"dm"`` by default).
+    start_method : the paper method whose result is a start (``"dm"`` by default); ``"none"``: no
+        pipeline (then ``start_order`` or ``matrix_start`` must give a start).
     start_time_limit : time limit of the starting pipeline (s); None: half of ``time_limit``.
+    start_order : a warm start: goal indices (a permutation of 0..N-1), placed by DM and taken
+        to a local optimum first; None: none. The result is never above its DM value.
     start_max_orders : order limit of the starting pipeline (None: to convergence).
     matrix_start : also start from LKH's tour on the cheapest-move matrix
         (:func:`armtable.planners.search.matrix.goal_distance_matrix`), placed by DM.
@@ -80,6 +91,7 @@ class JointOptions:
     start_method: str = "dm"
     start_time_limit: float | None = None
     start_max_orders: int | None = None
+    start_order: tuple[int, ...] | None = None
     matrix_start: bool = True
     segment_evaluations: int = 0
     window: int = 12
@@ -90,8 +102,19 @@ class JointOptions:
     def __post_init__(self) -> None:
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
-        if self.start_method not in METHODS:
-            raise ValueError(f"start_method must be one of {list(METHODS)}, got {self.start_method!r}")
+        if self.start_method not in START_METHODS:
+            raise ValueError(f"start_method must be one of {list(START_METHODS)}, got {self.start_method!r}")
+        if self.start_time_limit is not None and not self.start_time_limit > 0:
+            raise ValueError(f"start_time_limit must be > 0 s, got {self.start_time_limit}")
+        if self.start_order is not None:
+            order = tuple(self.start_order)
+            if not all(isinstance(i, int | np.integer) and not isinstance(i, bool) for i in order):
+                raise ValueError("start_order must hold goal indices (integers)")
+            if sorted(order) != list(range(len(order))):
+                raise ValueError("start_order must be a permutation of the goal indices 0..N-1")
+            object.__setattr__(self, "start_order", tuple(int(i) for i in order))
+        if self.start_method == "none" and self.start_order is None and not self.matrix_start:
+            raise ValueError("start_method 'none' without matrix_start needs a start_order")
         for name in ("segment_evaluations", "max_kicks", "start_max_orders"):
             value = getattr(self, name)
             if value is not None and value < 0:
@@ -234,11 +257,15 @@ class JointOptimizer:
         """``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` (None: built here)."""
         self.instance = instance
         self.options = options or JointOptions()
+        given = self.options.start_order
+        if given is not None and len(given) != instance.n_goals:
+            raise ValueError(f"start_order has {len(given)} goals, the instance {instance.n_goals}")
         start_limit = self.options.start_time_limit or 0.5 * self.options.time_limit
-        self.solver = Solver(
+        pipeline = self.options.start_method
+        self.solver = Solver(  # with start_method "none" never run: it builds (or checks) the DM graph
             instance,
             SolverOptions(
-                method=self.options.start_method,
+                method="dm" if pipeline == "none" else pipeline,
                 time_limit=start_limit,
                 seed=self.options.seed,
                 max_orders=self.options.start_max_orders,
@@ -250,6 +277,15 @@ class JointOptimizer:
         self.graph = self.solver.graph
         self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0}
         self._deadline = np.inf
+        #: The best (start kind, order, result) any local search accepted: what a time-out or
+        #: Ctrl-C inside one keeps; ``_searching``: the kind of start the current search came from.
+        self._reached: tuple[str, list[int], SearchResult] | None = None
+        self._searching = ""
+
+    def _accept(self, order: list[int], result: SearchResult) -> None:
+        """Note an order a local search moved to (its exact DM ``result``)."""
+        if self._reached is None or result.working_time < self._reached[2].working_time - 1e-12:
+            self._reached = (self._searching, order, result)
 
     def exact(self, order: Sequence[int], cutoff: float = np.inf) -> float:
         """Exact DM working time of ``order`` (s), or a value >= ``cutoff`` if it cannot beat it.
@@ -286,6 +322,7 @@ class JointOptimizer:
                 if found.path is None:
                     break
                 order, result = candidate, found
+                self._accept(order, result)
             if opts.segment_evaluations > 0:
                 tables = OrderTables(self.graph, order)
                 for n_tried, move in enumerate(_moves(len(order), opts.window, rng)):
@@ -299,10 +336,20 @@ class JointOptimizer:
                     found = self._dm(candidate, cutoff=result.working_time - 1e-12)
                     if found.path is not None:
                         order, result, improved = candidate, found, True
+                        self._accept(order, result)
                         break
                     tables = OrderTables(self.graph, order)  # new collision knowledge
             if not improved:
                 return order, result
+
+    def _pipeline_start(self) -> Solution:
+        """The starting pipeline's solution, or with ``start_method="none"`` an empty stand-in."""
+        if self.options.start_method != "none":
+            return self.solver.solve(progress=None)
+        g = self.graph
+        stats = SolveStats(orders_tried=0, orders_infeasible=0, collision_checks=g.checks,
+                           candidates_time_s=g.build_time).to_dict()  # fmt: skip
+        return Solution.infeasible(self.instance, "none", calc_time=0.0, settings={}, stats=stats)
 
     def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
         """Run the starting pipeline, then the iterated local search; returns the best solution."""
@@ -311,70 +358,110 @@ class JointOptimizer:
         clock = time.perf_counter() - self.graph.build_time  # calc time and the limit count the candidates
         self._deadline = clock + opts.time_limit
         rng = np.random.default_rng(opts.seed)
+        self._reached = None
 
         def stamp() -> str:
             return f"[{time.perf_counter() - clock:7.1f} s]"
 
-        start = self.solver.solve(progress=None)
-        if not start.feasible:
-            return start
         g = self.graph
-        start_order = [int(i) for i in start.order]
-        best_kind, best_order, best = opts.start_method, start_order, self._dm(start_order)
-        starts = [(best_kind, best_order, best)]
-        start_values = {best_kind: best.working_time}
-        say(f"{stamp()} start ({opts.start_method}): T = {start.working_time:.4f} s")
+        starts: list[tuple[str, list[int], SearchResult]] = []
+        start_values: dict[str, float] = {}
+        tried = infeasible = 0
+
+        def add_start(kind: str, order: list[int], result: SearchResult, label: str) -> None:
+            nonlocal tried, infeasible
+            tried += 1
+            start_values[kind] = result.working_time
+            if result.path is None:
+                infeasible += 1
+                say(f"{stamp()} start ({label}): no collision-free path")
+            else:
+                say(f"{stamp()} start ({label}): T = {result.working_time:.4f} s")
+                starts.append((kind, order, result))
+
+        if opts.start_order is not None:  # first: the result is never above it, whatever stops the run
+            given = list(opts.start_order)
+            add_start("start_order", given, self._dm(given), "the given order")
+        start = self._pipeline_start()
+        if start.feasible:
+            start_order = [int(i) for i in start.order]
+            add_start(opts.start_method, start_order, self._dm(start_order), opts.start_method)
+        elif opts.start_method != "none":
+            say(f"{stamp()} start ({opts.start_method}): no collision-free path")
+            if opts.start_order is None:
+                return start
         interrupted = time_up = False
-        history = [(round(time.perf_counter() - clock, 3), best.working_time)]
+        history: list[tuple[float, float]] = []
+        best_kind, best_order, best = "", [], None
+
+        def consider(kind: str, order: list[int], result: SearchResult) -> bool:
+            nonlocal best_kind, best_order, best
+            if best is not None and not result.working_time < best.working_time - 1e-12:
+                return False
+            best_kind, best_order, best = kind, order, result
+            history.append((round(time.perf_counter() - clock, 3), result.working_time))
+            return True
+
+        for kind, order, result in starts:
+            consider(kind, order, result)
         try:
             if start.stats.get("interrupted"):
                 raise KeyboardInterrupt  # Ctrl-C reached the starting pipeline: stop with its result
             if opts.matrix_start:
                 other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed)]
                 found = self._dm(other)
-                start_values["matrix_lkh"] = found.working_time
-                say(f"{stamp()} start (LKH on the cheapest-move matrix): T = {found.working_time:.4f} s")
+                add_start("matrix_lkh", other, found, "LKH on the cheapest-move matrix")
                 if found.path is not None:
-                    starts.append(("matrix_lkh", other, found))
-                    if found.working_time < best.working_time - 1e-12:
-                        best_kind, best_order, best = "matrix_lkh", other, found
-                        history.append((round(time.perf_counter() - clock, 3), best.working_time))
+                    consider("matrix_lkh", other, found)
+            searched: list[list[int]] = []
             for kind, order, result in starts:
+                if order in searched:
+                    continue  # the same order as an earlier start: its local optimum is known
+                searched.append(order)
+                self._searching = kind
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
-                if result.working_time < best.working_time - 1e-12:
-                    best_kind, best_order, best = kind, order, result
-                    history.append((round(time.perf_counter() - clock, 3), best.working_time))
-            while opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks:
+                consider(kind, order, result)
+            while best is not None and (opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks):
                 self._check_time()
                 self.counts["kicks"] += 1
                 kicked = double_bridge(best_order, rng)
                 result = self._dm(kicked)
                 if result.path is None:
                     continue
+                self._searching = best_kind
                 order, result = self.local_search(kicked, result, rng)
-                if result.working_time < best.working_time - 1e-12:
-                    best_order, best = order, result
-                    history.append((round(time.perf_counter() - clock, 3), best.working_time))
+                if consider(best_kind, order, result):
                     say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
         except _TimeUpError:
             time_up = True
         except KeyboardInterrupt:
             interrupted = True
             say("interrupted: keeping the best solution so far")
+        if self._reached is not None:  # a local search stopped by the time limit or Ctrl-C
+            consider(*self._reached)
+        interrupted = interrupted or bool(start.stats.get("interrupted", False))
+        settings = {"name": "joint", **asdict(opts)}
+        calc = time.perf_counter() - clock
+        if opts.start_method == "none":
+            start_t = min(start_values.values(), default=np.inf)
+            common = {"orders_tried": tried, "orders_infeasible": infeasible, "candidates_time_s": g.build_time}
+        else:
+            start_t = start.working_time
+            common = start.stats
         stats = {
-            **start.stats,
+            **common,
             "start_method": opts.start_method,
-            "start_working_time_s": start.working_time,
+            "start_working_time_s": start_t,
             "start_used": best_kind,
             "start_working_times_s": start_values,
             **self.counts,
             "improvements": history,
             "collision_checks": g.checks,
-            "interrupted": interrupted or start.stats.get("interrupted", False),
+            "interrupted": interrupted,
             "time_limit_reached": time_up,
         }
-        settings = {"name": "joint", **asdict(opts)}
-        calc = time.perf_counter() - clock
+        if best is None:
+            return Solution.infeasible(self.instance, "joint", calc_time=calc, settings=settings, stats=stats)
         return Solution(instance=self.instance, method="joint", order=best_order, path=best.path,
                         working_time=best.working_time, calc_time=calc, settings=settings, stats=stats)  # fmt: skip
