@@ -1,7 +1,8 @@
 """All benchmarks in one command: every figure is a ratio against a baseline of the same run.
 
-    python benchmarks/run.py [--sections collision ik search scaling pipelines envs moves modes verify]
-                             [--repeats 5] [--quick] [--workers 1] [--out benchmarks/results/latest.json]
+    python benchmarks/run.py [--sections collision ik search scaling pipelines envs moves modes verify warm_start]
+                             [--repeats 5] [--quick] [--workers 1] [--orders DIR]
+                             [--out benchmarks/results/latest.json]
 
 Sections (median of ``--repeats`` timings each; the machine is shared and noisy, so compare
 ratios, not seconds):
@@ -26,6 +27,13 @@ ratios, not seconds):
   infeasible, invalid, crashed), every run in ``benchmarks/results/emitted_verify.json``.
   ``--workers 2`` runs the objects in two processes (2134 s on 2 shared, busy cores). N stops at 15
   because free-spin objects dominate: all 18 emitters on one of 19 goals take about 6 CPU minutes.
+- ``warm_start``: target (d) of issue 16: ``joint`` warm-started from a given order for 30 s
+  (``start_method="none"``, no matrix start: all of its time is local search from that order)
+  against ``joint`` from its own starts for 60 s, on obj1..obj6; T of each, ratio cold / warm
+  (>= 1: the target is met). The orders are ``--orders DIR/objK.json`` (a solution, e.g. the best
+  agent's from ``armtable evaluate``, or a list of goal ids); without ``--orders``, LKH's tour on
+  the cheapest-move matrix (``matrix_tour_order``: no torch needed). Computing the order is not
+  counted in the 30 s. ``--quick``: obj1 and obj3, 10 s against 20 s.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
@@ -57,7 +65,7 @@ from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
 from armtable.planners.search import dijkstra_search, greedy_search
 
-SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs", "moves", "modes", "verify")
+SECTIONS = ("collision", "ik", "search", "scaling", "pipelines", "envs", "moves", "modes", "verify", "warm_start")
 #: The shared helpers of the tests (``tests/emitted.py``: the mixed objects and the emitters).
 TESTS = Path(__file__).resolve().parent.parent / "tests"
 #: Where the ``verify`` section writes every run.
@@ -382,6 +390,41 @@ def bench_modes(args: argparse.Namespace, report: Callable[..., None]) -> dict[s
     return {"rows": rows, "envs": envs}
 
 
+def bench_warm_start(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
+    """Issue 16 (d): joint warm-started for 30 s against joint from its own starts for 60 s (module docstring)."""
+    from armtable.planners.methods import make_options, solve
+    from armtable.planners.ordering import matrix_tour_order
+    from armtable.planners.search import build_graph
+    from armtable.planners.search.matrix import goal_distance_matrix
+    from armtable.planners.solution import read_order
+
+    warm_s, cold_s = (10.0, 20.0) if args.quick else (30.0, 60.0)
+    names = ["obj1", "obj3"] if args.quick else list(PAPER_OBJECTS)
+    rows = []
+    for name in names:
+        inst = paper_instance(name)
+        if args.orders:
+            source = str(Path(args.orders) / f"{name}.json")
+            order = read_order(source, inst)
+        else:
+            source = "matrix_lkh"
+            order = [int(i) for i in matrix_tour_order(goal_distance_matrix(build_graph(inst)), seed=0)]
+        cold = solve(inst, "joint", make_options("joint", time_limit=cold_s))
+        warm_options = make_options("joint", time_limit=warm_s, start_method="none", matrix_start=False,
+                                    start_order=tuple(order))  # fmt: skip
+        warm = solve(inst, "joint", warm_options)
+        given = warm.stats["start_working_times_s"]["start_order"]
+        row = {"instance": name, "order": source, "given_T_s": given, "warm_T_s": warm.working_time,
+               "warm_calc_s": warm.calc_time, "cold_T_s": cold.working_time, "cold_calc_s": cold.calc_time,
+               "ratio_cold_over_warm": cold.working_time / warm.working_time}  # fmt: skip
+        rows.append(row)
+        report(f"warm_start {name} T ({warm_s:g} s)", warm.working_time, cold.working_time,
+               f"joint cold {cold_s:g} s, T s", lower_is_better=True)  # fmt: skip
+        print(f"  {name}: given order T {given:.4f} s -> warm {warm.working_time:.4f} s in {warm.calc_time:.1f} s;"
+              f" cold {cold.working_time:.4f} s in {cold.calc_time:.1f} s", flush=True)  # fmt: skip
+    return {"warm_s": warm_s, "cold_s": cold_s, "rows": rows}
+
+
 def _one_thread() -> None:
     """Worker initialiser: one numba thread per process (the processes share the cores)."""
     import numba
@@ -479,6 +522,8 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="smaller sizes, for a smoke run")
     parser.add_argument("--time-limit", type=float, default=1200.0, help="for the pipelines section (s)")
     parser.add_argument("--workers", type=int, default=1, help="processes of the verify section")
+    parser.add_argument("--orders", metavar="DIR", help="warm_start: DIR/objK.json, the order of each object"
+                        " (a solution or a list of goal ids; default: LKH on the cheapest-move matrix)")  # fmt: skip
     parser.add_argument("--out", default="benchmarks/results/latest.json")
     args = parser.parse_args()
 

@@ -147,6 +147,9 @@ def _solve_options(args: argparse.Namespace) -> object:
         raise InputError(where, "--start-order", f"only for --method joint ({args.method} builds its own orders)")
     if args.no_matrix_start and "matrix_start" not in known:
         raise InputError(where, "--no-matrix-start", f"only for --method joint, not {args.method}")
+    if args.start_method == "none" and args.no_matrix_start and args.start_order is None:
+        reason = "none with --no-matrix-start leaves no start: give --start-order FILE"
+        raise InputError(where, "--start-method", reason)
     fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known}
     if args.no_matrix_start:
         fields["matrix_start"] = False

@@ -38,6 +38,11 @@ compute, and it is a lower bound on the candidate's exact DM value (knowing more
 only raises costs), so a candidate that cannot beat the incumbent is dropped without a single
 collision check. Survivors get an exact lazy DM with the incumbent as its cutoff.
 
+Stats: ``start_working_times_s`` holds each start's DM value by kind (``"start_order"``, the
+pipeline's name, ``"matrix_lkh"``); ``start_used`` the kind the result descends from;
+``start_working_time_s`` the pipeline's T (with ``start_method="none"``: the best start's), and
+``orders_tried`` the pipeline's orders (with ``"none"``: the starts placed).
+
 Determinism: the kicks, the segment-move order and LKH all draw from ``seed``; with
 ``max_kicks`` (and a time limit that is not reached) a run is the same on any machine.
 """
