@@ -45,6 +45,11 @@ def _argv(draw: st.DrawFn, files: dict[str, str]) -> list[str]:
         argv = ["solve", inst, "--method", method, "--time-limit", draw(_number(["5", "60"])),
                 "--seed", draw(_number(["0", "3"])), "--quiet", "--out", out]  # fmt: skip
         argv += ["--max-kicks", "1"] if method == "joint" else ["--max-orders", draw(_number(["1"]))]
+        if draw(st.integers(0, 3)) == 0 or (method == "joint" and draw(st.booleans())):  # a warm start
+            argv += ["--start-order", draw(st.sampled_from([files["solution"]] * 3 + [files["missing"],
+                                                           files["folder"], files["garbage"]]))]  # fmt: skip
+            if method == "joint" and draw(st.booleans()):
+                argv += ["--start-method", "none", "--no-matrix-start"]
         if method in ("gm", "dm", "rs_dm1") and draw(st.booleans()):
             argv += ["--margin", draw(_number(["0.005", "0"]))]
         if draw(st.booleans()):

@@ -88,6 +88,23 @@ def test_verify_accepts_only_the_solution_itself(small_instance, small_solution,
         assert doc["path"] == small_solution["path"] or doc["working_time_s"] == pytest.approx(verdict.working_time)
 
 
+@given(data=st.data(), as_list=st.booleans())
+def test_a_damaged_start_order_is_a_permutation_or_one_input_error(small_instance, small_solution, data, as_list):
+    """``read_order`` (``solve --start-order``) on a damaged solution or list of goal ids."""
+    from armtable.planners.solution import read_order
+
+    doc = small_solution["order"] if as_list else small_solution
+    raw = data.draw(damaged_text(data.draw(mutated(doc))))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _write(Path(tmp), "start.json", raw)
+        try:
+            order = read_order(path, small_instance)
+        except InputError as e:
+            assert str(e).startswith(f"{path}") and "\n" not in str(e) and len(str(e)) < 300
+            return
+        assert sorted(order) == list(range(small_instance.n_goals))
+
+
 _SUITE = {
     "name": "fuzz",
     "time_limit": 5,

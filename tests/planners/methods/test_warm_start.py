@@ -137,3 +137,24 @@ def test_none_with_the_matrix_start_only(inst, graph):
     assert sol.feasible and sol.stats["start_used"] == "matrix_lkh"
     assert set(sol.stats["start_working_times_s"]) == {"matrix_lkh"}
     assert sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
+
+
+def test_a_time_out_inside_a_local_search_keeps_what_it_reached(inst, graph, monkeypatch):
+    """The limit strikes at the second check: after one configuration tour improved a poor order."""
+    import armtable.planners.methods.joint as joint
+
+    calls = []
+
+    def check_time(self):
+        calls.append(1)
+        if len(calls) == 2:
+            raise joint._TimeUpError
+
+    monkeypatch.setattr(joint.JointOptimizer, "_check_time", check_time)
+    poor = list(range(N))[::-1]
+    sol = _warm(inst, graph, poor, max_kicks=5)
+    given = sol.stats["start_working_times_s"]["start_order"]
+    assert sol.stats["time_limit_reached"] and len(calls) == 2
+    assert sol.stats["configuration_tours"] == 1 and sol.working_time < given - 1e-9
+    assert sol.stats["improvements"][-1][1] == sol.working_time
+    assert verify_solution(inst, sol.to_dict()).valid
