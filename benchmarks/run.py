@@ -34,9 +34,9 @@ ratios, not seconds):
   agent's from ``armtable evaluate``, or a list of goal ids); without ``--orders``, LKH's tour on
   the cheapest-move matrix (``matrix_tour_order``: no torch needed). Computing the order is not
   counted in the 30 s. ``--quick``: obj1 and obj3, 10 s against 20 s. With the matrix orders
-  (``results/warm_start_matrix_lkh.json``, 2 shared cores) the ratio is 0.98 to 1.02: a start
-  about 15 % above the optimum costs joint what its pipeline does; a better order (an agent's)
-  is where a warm start should win.
+  (``results/warm_start_matrix_lkh.json``, 2 shared cores) the ratio is 0.98 to 1.02: from an order
+  14-18 % above the final T, 30 s of local search match 60 s of joint's own starts; a better
+  order (an agent's) is where a warm start should win.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
