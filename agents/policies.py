@@ -14,6 +14,12 @@ where the agent also chose the configurations, the path. Orders without a path a
 The classical baselines are in :mod:`armtable.agents.baselines` (no torch). :func:`load_agent`
 reads a run directory or a checkpoint file of ``armtable train``; :func:`resolve_planner` takes a
 baseline name too.
+
+Loading never runs code from a file unless ``trust_checkpoint`` says so: a pointer ``.pt`` is read
+weights-only (:func:`armtable.agents.reinforce.load_attention`), and a MaskablePPO ``X.zip`` (a
+pickle) through the weights-only policy file beside it, ``X.policy.pt``
+(:mod:`armtable.agents.policy_file`). A zip without one, or a pointer checkpoint of an old
+format, is refused; ``trust_checkpoint=True`` (``--trust-checkpoint``) unpickles it instead.
 """
 
 from __future__ import annotations
@@ -40,11 +46,11 @@ class PointerAgent(Planner):
     name = "pointer"
     decodes = DECODES
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, trust_checkpoint: bool = False) -> None:
         from armtable.agents.reinforce import load_attention
 
         self.path = Path(path)
-        self.model, self.meta = load_attention(self.path)
+        self.model, self.meta = load_attention(self.path, trust_checkpoint=trust_checkpoint)
 
     def describe(self) -> dict[str, Any]:
         return {"planner": self.name, "checkpoint": str(self.path), "train_steps": self.meta.get("steps")}
@@ -64,15 +70,20 @@ class PointerAgent(Planner):
 
 
 class _PPOAgent(Planner):
-    """A MaskablePPO policy of ``armtable train --algo ppo`` run in its env, one episode per draw."""
+    """A MaskablePPO policy of ``armtable train --algo ppo`` run in its env, one episode per draw.
+
+    ``model``: a :class:`~armtable.agents.policy_file.LoadedPolicy` or a ``MaskablePPO`` (anything
+    with ``observation_space``, ``action_space``, ``num_timesteps``, ``predict`` and
+    ``set_random_seed``); by default the policy file beside the zip ``path``, read weights-only.
+    """
 
     decodes = DECODES
 
     def __init__(self, path: str | Path, model: Any | None = None) -> None:
-        from sb3_contrib import MaskablePPO
+        from armtable.agents.policy_file import load_policy_file, policy_path
 
         self.path = Path(path)
-        self.model = model if model is not None else MaskablePPO.load(self.path, device="cpu")
+        self.model = model if model is not None else load_policy_file(policy_path(self.path), zip_path=self.path)
         space = self.model.observation_space
         self.max_goals = int(space["goal_valid"].shape[0])
 
@@ -149,11 +160,33 @@ class PPOTableAngleAgent(_PPOAgent):
                              max_branches=branches)  # fmt: skip
 
 
-def _ppo_agent(path: Path) -> _PPOAgent:
-    """The agent of a MaskablePPO zip; an :class:`InputError` naming the file if it is not one of an armtable env."""
-    from armtable.agents.ppo import load_model
+def _ppo_agent(path: Path, trust_checkpoint: bool = False) -> _PPOAgent:
+    """The agent of a MaskablePPO zip or policy file; an :class:`InputError` naming a file not of an armtable env.
 
-    model = load_model(path)
+    A zip is read through its policy file (``X.zip`` -> ``X.policy.pt``); without one it is refused
+    unless ``trust_checkpoint`` (then unpickled: :func:`armtable.agents.ppo.load_model`).
+    """
+    from armtable.agents.policy_file import POLICY_SUFFIX, load_policy_file, policy_path
+
+    if path.name.endswith(POLICY_SUFFIX):
+        model: Any = load_policy_file(path)
+    elif policy_path(path).is_file():
+        try:
+            model = load_policy_file(policy_path(path), zip_path=path)
+        except InputError as exc:
+            if not (trust_checkpoint and exc.field == "zip_sha256"):
+                raise
+            from armtable.agents.ppo import load_model
+
+            model = load_model(path)  # the policy file is of another zip: the user trusts this one
+    elif trust_checkpoint:
+        from armtable.agents.ppo import load_model
+
+        model = load_model(path)
+    else:
+        reason = (f"no {policy_path(path).name} beside it; give --trust-checkpoint to unpickle the zip "
+                  "(runs code from the file)")  # fmt: skip
+        raise InputError(path, "policy file", reason)
     spaces = getattr(model.observation_space, "spaces", {})
     if "goal_valid" not in spaces:
         raise InputError(path, "observation_space", "not an armtable env's (no goal_valid entry)")
@@ -165,12 +198,12 @@ def _ppo_agent(path: Path) -> _PPOAgent:
 REPOSITORY_ROOT = Path(__file__).resolve().parent.parent
 
 
-def resolve_planner(spec: str) -> Planner:
+def resolve_planner(spec: str, *, trust_checkpoint: bool = False) -> Planner:
     """A baseline by name (:data:`BASELINES`) or the agent of a checkpoint / run directory.
 
-    A relative path that does not exist from the working directory is looked up from the
-    repository root too, so suites name shipped checkpoints as ``agents/checkpoints/...``.
-    ``ValueError`` naming the spec if it is neither.
+    ``trust_checkpoint``: see :func:`load_agent`. A relative path that does not exist from the
+    working directory is looked up from the repository root too, so suites name shipped
+    checkpoints as ``agents/checkpoints/...``. ``ValueError`` naming the spec if it is neither.
     """
     if spec in BASELINES:
         return BASELINES[spec]()
@@ -179,13 +212,16 @@ def resolve_planner(spec: str) -> Planner:
         path = REPOSITORY_ROOT / path
     if not path.exists():
         raise ValueError(f"{spec}: no such checkpoint file or run directory, nor a baseline ({', '.join(BASELINES)})")
-    return load_agent(path)
+    return load_agent(path, trust_checkpoint=trust_checkpoint)
 
 
-def load_agent(path: str | Path) -> Planner:
+def load_agent(path: str | Path, *, trust_checkpoint: bool = False) -> Planner:
     """The agent of a run directory (its ``best.pt`` or ``best_model.zip``) or of a checkpoint file.
 
-    ``ValueError`` naming the path if it holds no agent; an
+    Files are read without running code from them: a ``.pt`` weights-only, a ``.zip`` through the
+    policy file beside it (``X.policy.pt``; a ``.policy.pt`` may be given itself). A zip without
+    one, or an old-format ``.pt``, is refused unless ``trust_checkpoint`` (then unpickled: only
+    for files of one's own). ``ValueError`` naming the path if it holds no agent; an
     :class:`~armtable.planners.fileio.InputError` (a ``ValueError``) naming the file, the field and
     the reason if a checkpoint file is damaged or foreign.
     """
@@ -193,14 +229,15 @@ def load_agent(path: str | Path) -> Planner:
     if path.is_dir():
         for name in ("best.pt", "best_model.zip", "final.pt", "final.zip"):
             if (path / name).is_file():
-                return load_agent(path / name)
+                return load_agent(path / name, trust_checkpoint=trust_checkpoint)
         config = path / "config.json"
         hint = f" (config.json: algo {json.loads(config.read_text()).get('algo')})" if config.is_file() else ""
         raise ValueError(f"{path}: no best.pt, best_model.zip, final.pt or final.zip in this run directory{hint}")
     if not path.is_file():
         raise ValueError(f"{path}: no such checkpoint file or run directory")
+    if path.name.endswith(".policy.pt") or path.suffix == ".zip":
+        return _ppo_agent(path, trust_checkpoint)
     if path.suffix == ".pt":
-        return PointerAgent(path)
-    if path.suffix == ".zip":
-        return _ppo_agent(path)
-    raise ValueError(f"{path}: unknown checkpoint type (expected .pt for the pointer model or .zip for MaskablePPO)")
+        return PointerAgent(path, trust_checkpoint=trust_checkpoint)
+    raise ValueError(f"{path}: unknown checkpoint type (expected .pt for the pointer model, .zip or .policy.pt for "
+                     "MaskablePPO)")  # fmt: skip

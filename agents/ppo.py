@@ -12,6 +12,11 @@ logs under ``tb/``. ``resume`` continues from any of these zips, counting its st
 after saving ``interrupted.zip``. Every zip is written atomically (:func:`save_model`), so a
 kill at any moment leaves only complete checkpoints; :func:`load_model` refuses a damaged or
 foreign file with an :class:`~armtable.planners.fileio.InputError` naming it.
+
+Beside every zip, :func:`save_model` writes its weights-only policy file (``X.zip`` ->
+``X.policy.pt``, :mod:`armtable.agents.policy_file`): what evaluation reads. The zip itself is
+a pickle (``MaskablePPO.load`` runs code the file names): :func:`load_model`, and so
+``--resume``, is for trusted files only, e.g. the user's own run.
 """
 
 from __future__ import annotations
@@ -132,14 +137,21 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
 
 
 def save_model(model: Any, path: str | Path) -> Path:
-    """``model.save`` into memory, then :func:`~armtable.planners.fileio.write_atomic` to ``path``.
+    """``model.save`` into memory, then :func:`~armtable.planners.fileio.write_atomic` to ``path``; returns ``path``.
 
     SB3's own ``save(path)`` writes the zip in place: a kill while it writes leaves a half zip
-    under the final name. Here the file appears complete or not at all.
+    under the final name. Here the file appears complete or not at all. Then the weights-only
+    policy file beside it (``X.zip`` -> ``X.policy.pt``, recording the zip's SHA-256:
+    :func:`armtable.agents.policy_file.save_policy_file`), also atomically; a kill between the
+    two leaves a policy file that evaluation refuses as written for another zip.
     """
+    from armtable.agents.policy_file import save_policy_file
+
     buffer = io.BytesIO()
     model.save(buffer)
-    return write_atomic(path, buffer.getvalue())
+    written = write_atomic(path, buffer.getvalue())
+    save_policy_file(model, written)
+    return written
 
 
 def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
@@ -172,8 +184,10 @@ def _callbacks(config: PPOConfig, out: Path, eval_env: Any) -> Any:
 def load_model(path: str | Path, *, env: Any | None = None, tensorboard_log: str | None = None) -> Any:
     """``MaskablePPO.load(path)`` on the CPU; a file that is not a complete MaskablePPO zip is an :class:`InputError`.
 
-    ``env`` (to resume training) must have the observation and action spaces the model was
-    trained with; a mismatch is an :class:`InputError` too.
+    Trusted files only: the zip's ``data`` entry is unpickled, which runs any code the file names
+    (evaluation reads the weights-only policy file beside it instead). ``env`` (to resume
+    training) must have the observation and action spaces the model was trained with; a mismatch
+    is an :class:`InputError` too.
     """
     from sb3_contrib import MaskablePPO
 

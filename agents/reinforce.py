@@ -20,12 +20,21 @@ A run directory holds ``config.json``, ``checkpoints/step_<k>.pt`` (full state, 
 ``best.pt`` (the policy with the shortest validation tours: what evaluation loads), ``final.pt``
 and TensorBoard logs under ``tb/``. ``timesteps`` counts decoded goals: the sum of N over the
 training instances seen. Ctrl-C stops after saving ``interrupted.pt``; ``best.pt`` is kept.
+
+Checkpoints (format :data:`CHECKPOINT_FORMAT`) hold only tensors and plain data (dicts, lists,
+str, int, float, bool, None: the numpy random state as its plain dict of ints, torch's as a
+tensor) and are read with ``torch.load(..., weights_only=True)``: loading one never runs code
+from the file. Files of an older format (:data:`OLD_FORMATS`) or holding other objects load
+only with ``trust_checkpoint=True`` (``--trust-checkpoint``), which unpickles them;
+:func:`convert_checkpoint` (``armtable convert-checkpoint``) rewrites one in the current format.
 """
 
 from __future__ import annotations
 
 import copy
+import io
 import math
+import pickle
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -45,14 +54,23 @@ from armtable.planners.fileio import InputError, check_zip_sizes, exception_reas
 
 __all__ = [
     "CHECKPOINT_FORMAT",
+    "OLD_FORMATS",
+    "TRUST_HINT",
     "ReinforceConfig",
     "ReinforceTrainer",
+    "convert_checkpoint",
     "load_attention",
     "save_checkpoint",
     "train_reinforce",
+    "weights_only_reason",
 ]
 
-CHECKPOINT_FORMAT = "armtable-attention/1"
+#: The format of the checkpoints this module writes: tensors and plain data only, read weights-only.
+CHECKPOINT_FORMAT = "armtable-attention/2"
+#: Formats of before (pickles that may hold any object): read only with ``trust_checkpoint=True``.
+OLD_FORMATS = ("armtable-attention/1",)
+#: How a refused checkpoint can still be read, at the user's own risk.
+TRUST_HINT = "give --trust-checkpoint to unpickle it (runs code from the file: only for your own files)"
 
 
 @dataclass(frozen=True)
@@ -152,35 +170,107 @@ def _better(candidate: np.ndarray, baseline: np.ndarray, alpha: float) -> bool:
     return p < alpha
 
 
-def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
-    """``torch.save`` ``state`` to ``path`` atomically."""
-    import io
+def _check_plain(value: Any, where: str = "state") -> None:
+    """``TypeError`` (a bug) unless ``value`` is tensors and plain data only: what ``weights_only`` loading reads."""
+    if value is None or isinstance(value, bool | int | float | str | torch.Tensor):
+        return
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if not isinstance(key, str | int):
+                raise TypeError(f"{where}: key {key!r} is not a str or int")
+            _check_plain(item, f"{where}.{key}")
+    elif isinstance(value, list | tuple):
+        for k, item in enumerate(value):
+            _check_plain(item, f"{where}[{k}]")
+    else:
+        raise TypeError(f"{where}: {type(value).__name__} is not a tensor or plain data")
 
+
+def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """``torch.save`` ``state`` (tensors and plain data only, else ``TypeError``) to ``path`` atomically."""
+    _check_plain(state)
     buf = io.BytesIO()
     torch.save(state, buf)
     write_atomic(path, buf.getvalue())
 
 
+def weights_only_reason(exc: BaseException, limit: int = 160) -> str:
+    """Why ``torch.load(..., weights_only=True)`` refused a file, on one line (torch's message runs on with advice)."""
+    text = str(exc)
+    if "Weights only load failed" not in text:
+        return exception_reason(exc, limit)
+    _, found, rest = text.partition("WeightsUnpickler error: ")
+    if not found:  # torch's other layout: the reason is the paragraph after the advice
+        parts = [p.strip() for p in text.split("\n\n") if p.strip()]
+        parts = [p for p in parts[1:] if not p.startswith("Check the documentation")]
+        rest = parts[0] if parts else "an object other than tensors and plain data"
+    reason = " ".join(rest.split())
+    head, dot, _ = reason.partition(". ")
+    reason = head if dot else reason.rstrip(".")
+    return reason if len(reason) <= limit else reason[: limit - 3] + "..."
 
 
-def _read_state(path: str | Path) -> dict[str, Any]:
-    """A checkpoint's dict; an :class:`InputError` naming the file if it is not a complete one of this module's."""
+def _read_state(path: str | Path, *, trust_checkpoint: bool = False) -> dict[str, Any]:
+    """A checkpoint's dict; an :class:`InputError` naming the file if it is not a complete one of this module's.
+
+    Read weights-only; an old format or other objects only with ``trust_checkpoint`` (unpickled).
+    """
     path = Path(path)
     if path.is_dir():
         raise InputError(path, "checkpoint", "is a directory, expected a .pt of `armtable train --algo reinforce`")
     check_zip_sizes(path)  # torch.save writes a zip: refuse damaged sizes before torch allocates them
     try:
         # mmap: tensor storages map the file instead of being allocated from sizes it declares
-        state = torch.load(path, map_location="cpu", weights_only=False, mmap=True)
+        state = torch.load(path, map_location="cpu", weights_only=True, mmap=True)
+    except pickle.UnpicklingError as exc:  # objects beyond tensors and plain data, or a damaged pickle
+        if not trust_checkpoint:
+            raise InputError(path, "checkpoint", f"not loadable as weights only ({weights_only_reason(exc)}); "
+                                                 f"{TRUST_HINT}") from None  # fmt: skip
+        state = _unpickle(path)
     except Exception as exc:  # reading a damaged file can fail in any way
         raise InputError(path, "checkpoint", f"not a readable checkpoint: truncated, or not a PyTorch file "
                                              f"({exception_reason(exc)})") from None  # fmt: skip
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+    fmt = state.get("format") if isinstance(state, dict) else None
+    if fmt in OLD_FORMATS and not trust_checkpoint:
+        reason = f"{fmt!r} is an old checkpoint format, read only with trust: convert it once with "
+        raise InputError(path, "format", f"{reason}`armtable convert-checkpoint {path}`, or {TRUST_HINT}")
+    if fmt != CHECKPOINT_FORMAT and fmt not in OLD_FORMATS:
         raise InputError(path, "format", f"expected {CHECKPOINT_FORMAT!r} (a .pt of `armtable train --algo reinforce`)")
     for key in ("config", "model", "steps", "imitation_batches", "epoch", "best_val", "wall_s"):
         if key not in state:
             raise InputError(path, key, "missing from the checkpoint")
     return state
+
+
+def _unpickle(path: Path) -> Any:
+    """``torch.load`` with full unpickling: trusted files only (it runs whatever code the file names)."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=False, mmap=True)
+    except Exception as exc:  # reading a damaged file can fail in any way
+        raise InputError(path, "checkpoint", f"not a readable checkpoint: truncated, or not a PyTorch file "
+                                             f"({exception_reason(exc)})") from None  # fmt: skip
+
+
+def convert_checkpoint(path: str | Path, out: str | Path | None = None) -> Path:
+    """Rewrite the checkpoint ``path`` (any format, unpickled: trusted input) in :data:`CHECKPOINT_FORMAT`.
+
+    Writes ``out`` (default: ``path`` itself) atomically and returns it. The weights, counters and
+    random states are unchanged; a file holding anything but tensors and plain data, or whose
+    model does not load, is an :class:`InputError` and nothing is written.
+    """
+    path = Path(path)
+    state = dict(_read_state(path, trust_checkpoint=True))
+    state["format"] = CHECKPOINT_FORMAT
+    try:
+        _check_plain(state)
+    except TypeError as exc:
+        raise InputError(path, "checkpoint", f"cannot be converted: {exc}") from None
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    buf.seek(0)
+    torch.load(buf, map_location="cpu", weights_only=True)  # what a reader will do: it must load
+    _model_of(path, state)
+    return write_atomic(path if out is None else Path(out), buf.getvalue())
 
 
 def _load_into(module: Any, state: dict[str, Any], key: str, path: Path, hint: str = "") -> None:
@@ -191,13 +281,21 @@ def _load_into(module: Any, state: dict[str, Any], key: str, path: Path, hint: s
         raise InputError(path, key, f"does not fit the model{hint} ({exception_reason(exc)})") from None
 
 
-def load_attention(path: str | Path) -> tuple[AttentionModel, dict[str, Any]]:
+def load_attention(path: str | Path, *, trust_checkpoint: bool = False) -> tuple[AttentionModel, dict[str, Any]]:
     """The policy stored in ``path`` (a ``.pt`` of this module) and the checkpoint's metadata.
 
     A file that is not a complete checkpoint of this module is an :class:`InputError` naming it.
+    Read weights-only; ``trust_checkpoint`` also unpickles old formats (see the module docstring).
     """
     path = Path(path)
-    state = _read_state(path)
+    state = _read_state(path, trust_checkpoint=trust_checkpoint)
+    model = _model_of(path, state)
+    meta = {k: v for k, v in state.items() if k not in ("model", "baseline", "optimizer", "rng")}
+    return model, meta
+
+
+def _model_of(path: Path, state: dict[str, Any]) -> AttentionModel:
+    """The attention model of a checkpoint's settings and weights, in eval mode."""
     try:
         config = AttentionConfig(**state["config"]["model"])
     except (KeyError, TypeError, ValueError) as exc:
@@ -206,8 +304,7 @@ def load_attention(path: str | Path) -> tuple[AttentionModel, dict[str, Any]]:
     model = AttentionModel(config)
     _load_into(model, state, "model", path)
     model.eval()
-    meta = {k: v for k, v in state.items() if k not in ("model", "baseline", "optimizer", "rng")}
-    return model, meta
+    return model
 
 
 def _padded_orders(orders: list[np.ndarray]) -> torch.Tensor:
@@ -228,9 +325,16 @@ class ReinforceTrainer:
     """
 
     def __init__(
-        self, config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
+        self,
+        config: ReinforceConfig,
+        out: str | Path,
+        *,
+        resume: str | Path | None = None,
+        progress: bool = True,
+        trust_checkpoint: bool = False,
     ) -> None:
         self.config, self.out, self.progress = config, Path(out), progress
+        self.trust_checkpoint = trust_checkpoint
         torch.manual_seed(config.seed)
         self.rng = np.random.default_rng(config.seed)
         self.model = AttentionModel(config.model)
@@ -260,7 +364,7 @@ class ReinforceTrainer:
 
     def _restore(self, resume: str | Path) -> None:
         path = Path(resume)
-        state = _read_state(path)
+        state = _read_state(path, trust_checkpoint=self.trust_checkpoint)
         if "optimizer" not in state:
             raise InputError(path, "optimizer", "missing: a policy-only checkpoint; resume from one under checkpoints/")
         hint = " of these settings; resume with the run's own (--config RUN/config.json)"
@@ -388,10 +492,18 @@ class ReinforceTrainer:
 
 
 def train_reinforce(
-    config: ReinforceConfig, out: str | Path, *, resume: str | Path | None = None, progress: bool = True
+    config: ReinforceConfig,
+    out: str | Path,
+    *,
+    resume: str | Path | None = None,
+    progress: bool = True,
+    trust_checkpoint: bool = False,
 ) -> dict[str, Any]:
-    """Train (or resume) a run in ``out`` (see the module docstring); returns the run summary."""
-    return ReinforceTrainer(config, out, resume=resume, progress=progress).learn()
+    """Train (or resume) a run in ``out`` (see the module docstring); returns the run summary.
+
+    ``trust_checkpoint``: the ``resume`` file may be an old format or a pickle of any objects (unpickled).
+    """
+    return ReinforceTrainer(config, out, resume=resume, progress=progress, trust_checkpoint=trust_checkpoint).learn()
 
 
 class _NullWriter:

@@ -2,7 +2,7 @@
 
 - :mod:`armtable.cli.plan` - ``generate``, ``urdf``, ``info``, ``solve``, ``bound``,
   ``verify``, ``animate`` (the planners);
-- :mod:`armtable.cli.learn` - ``train``, ``evaluate`` (the agents);
+- :mod:`armtable.cli.learn` - ``train``, ``evaluate``, ``convert-checkpoint`` (the agents);
 - :mod:`armtable.cli.experiments` - ``experiments run``, ``experiments report``.
 
 Each subcommand is a thin wrapper over a library function; heavy imports happen inside the

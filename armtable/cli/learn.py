@@ -1,5 +1,6 @@
-"""``armtable train`` and ``armtable evaluate``: thin wrappers over :mod:`armtable.agents.reinforce`,
-:mod:`armtable.agents.ppo` and :func:`armtable.agents.evaluate.evaluate`."""
+"""``armtable train``, ``armtable evaluate`` and ``armtable convert-checkpoint``: thin wrappers over
+:mod:`armtable.agents.reinforce`, :mod:`armtable.agents.ppo`, :mod:`armtable.agents.policy_file` and
+:func:`armtable.agents.evaluate.evaluate`."""
 
 from __future__ import annotations
 
@@ -101,7 +102,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if args.algo == "reinforce":
         from armtable.agents.reinforce import train_reinforce
 
-        summary = train_reinforce(config, args.out, resume=args.resume, progress=not args.quiet)
+        summary = train_reinforce(config, args.out, resume=args.resume, progress=not args.quiet,
+                                  trust_checkpoint=args.trust_checkpoint)  # fmt: skip
     else:
         from armtable.agents.ppo import train_ppo
 
@@ -126,13 +128,13 @@ def _instances(specs: list[str]) -> list:
     return [resolve_instance(p) for p in paths]
 
 
-def _planners(specs: list[str]) -> list:
+def _planners(specs: list[str], trust_checkpoint: bool = False) -> list:
     from armtable.agents.policies import resolve_planner
 
     out = []
     for spec in specs:
         try:
-            out.append(resolve_planner(spec))
+            out.append(resolve_planner(spec, trust_checkpoint=trust_checkpoint))
         except InputError:  # a damaged or foreign checkpoint file: it names the file and the field
             raise
         except ValueError as exc:
@@ -148,7 +150,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if bad:
         raise InputError("<command line>", "--placement", f"unknown method {bad[0]!r}; known: {list(METHODS)}")
     check_output_file(args.out, "--out")
-    planners = _planners(args.agents)
+    planners = _planners(args.agents, args.trust_checkpoint)
     instances = _instances(args.instances)
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
                     samples=args.samples, seed=args.seed, improve=args.improve, check_collisions=not args.no_collision,
@@ -158,8 +160,39 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 1 if bad_rows else 0
 
 
+def _cmd_convert(args: argparse.Namespace) -> int:
+    """Rewrite a pointer ``.pt`` in the current format, or write the policy file beside a MaskablePPO zip."""
+    path = Path(args.checkpoint)
+    if path.is_dir():
+        raise InputError(path, "checkpoint", "is a directory; give a .pt or .zip checkpoint file")
+    if not path.is_file():
+        raise InputError(path, "checkpoint", "no such checkpoint file")
+    if path.suffix == ".pt" and not path.name.endswith(".policy.pt"):
+        from armtable.agents.reinforce import convert_checkpoint
+
+        out = convert_checkpoint(path, check_output_file(args.out, "--out") if args.out else None)
+    elif path.suffix == ".zip":
+        if args.out:
+            raise InputError("<command line>", "--out", "a zip's policy file is always written beside it")
+        from armtable.agents.policy_file import policy_path, save_policy_file
+        from armtable.agents.ppo import load_model
+
+        check_output_file(policy_path(path), "policy file")
+        out = save_policy_file(load_model(path), path)
+    else:
+        raise InputError(path, "checkpoint", "expected a .pt of --algo reinforce or a .zip of --algo ppo")
+    print(f"converted {path} -> {out}", file=sys.stderr)
+    return 0
+
+
+#: What ``--trust-checkpoint`` means, for the help texts.
+_TRUST_HELP = ("unpickle checkpoints that cannot be read weights-only: a MaskablePPO .zip without its .policy.pt"
+               " beside it, or a pointer .pt of an old format. Unpickling runs code from the file: only for files"
+               " of your own")  # fmt: skip
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``train`` and ``evaluate`` to ``subparsers`` (each leaf sets ``func``)."""
+    """Add ``train``, ``evaluate`` and ``convert-checkpoint`` to ``subparsers`` (each leaf sets ``func``)."""
     t = subparsers.add_parser("train", help="train an agent: MaskablePPO on an env, or the pointer model by REINFORCE")
     t.add_argument("--env", choices=["goal_ordering", "table_angle"], help="the env (default goal_ordering)")
     t.add_argument("--algo", choices=["ppo", "reinforce"], default="ppo",
@@ -173,7 +206,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="JSON object of the algorithm's settings: the keys of a run's config.json (PPOConfig or"
                    " ReinforceConfig fields, e.g. pool_size, checkpoint_freq, epoch_batches); --timesteps, --seed,"
                    " --n-goals and --env override it. Resuming needs the settings the checkpoint was made with")
-    t.add_argument("--resume", help="checkpoint to continue from (a .pt or .zip of the run's checkpoints)")
+    t.add_argument("--resume", help="checkpoint to continue from (a .pt or .zip of the run's checkpoints). A .zip is"
+                   " loaded whole by MaskablePPO.load, which unpickles it (runs code from the file): resume only your"
+                   " own runs; a .pt is read weights-only (see --trust-checkpoint)")
+    t.add_argument("--trust-checkpoint", action="store_true", help=_TRUST_HELP.replace("a MaskablePPO .zip without"
+                   " its .policy.pt beside it, or ", "") + " (--resume of a .pt)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.add_argument("--out", required=True, help="run directory (config, checkpoints, TensorBoard logs, best policy)")
     t.set_defaults(func=_cmd_train)
@@ -196,5 +233,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the sampled decoding and of LKH")
     e.add_argument("--no-collision", action="store_true", help="verify without the (slow) python-fcl collision check")
     e.add_argument("--no-bound", action="store_true", help="do not compute each instance's lower bound and gaps")
+    e.add_argument("--trust-checkpoint", action="store_true", help=_TRUST_HELP + ". Checkpoints are otherwise read"
+                   " weights-only: a .pt with torch.load(weights_only=True), an X.zip through X.policy.pt beside it")
     e.add_argument("--out", required=True, help="CSV file to write; solutions go to solutions/ beside it")
     e.set_defaults(func=_cmd_evaluate)
+
+    c = subparsers.add_parser("convert-checkpoint", help="make a checkpoint of your own loadable weights-only: rewrite"
+                              " a pointer .pt in the current format, or write X.policy.pt beside a MaskablePPO X.zip")
+    c.add_argument("checkpoint", help="a .pt of --algo reinforce or a .zip of --algo ppo. It is unpickled (runs code"
+                   " from the file): only for files of your own")
+    c.add_argument("--out", help="where to write the converted .pt (default: in place); a zip's X.policy.pt is"
+                   " always written beside it")
+    c.set_defaults(func=_cmd_convert)

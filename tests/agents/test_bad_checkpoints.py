@@ -2,8 +2,10 @@
 
 In process through :func:`armtable.cli.main` (fast: every file is refused before any training or
 planning). Each damage kind is made from a real checkpoint of each kind: the shipped pointer
-``.pt`` (a ``torch.save`` zip) and the shipped MaskablePPO ``.zip`` (SB3's zip). Bad
-``train --config`` settings, and a checkpoint resumed with other settings than its own, too.
+``.pt`` (a ``torch.save`` zip), the shipped MaskablePPO ``.zip`` (SB3's zip; evaluation reads it
+only with ``--trust-checkpoint``: it unpickles) and its weights-only ``.policy.pt`` (what
+evaluation reads). Bad ``train --config`` settings, and a checkpoint resumed with other settings
+than its own, too.
 """
 
 from __future__ import annotations
@@ -20,22 +22,23 @@ from armtable.agents.policies import REPOSITORY_ROOT
 from armtable.cli import main
 
 REAL = {".pt": REPOSITORY_ROOT / "agents" / "checkpoints" / "pointer_attention.pt",
-        ".zip": REPOSITORY_ROOT / "agents" / "checkpoints" / "ppo_goal_ordering.zip"}  # fmt: skip
-OTHER = {".pt": ".zip", ".zip": ".pt"}
+        ".zip": REPOSITORY_ROOT / "agents" / "checkpoints" / "ppo_goal_ordering.zip",
+        ".policy.pt": REPOSITORY_ROOT / "agents" / "checkpoints" / "ppo_goal_ordering.policy.pt"}  # fmt: skip
+OTHER = {".pt": ".zip", ".zip": ".pt", ".policy.pt": ".pt"}
 ALGO = {".pt": "reinforce", ".zip": "ppo"}
 DAMAGE = ["truncated", "random_bytes", "json", "empty", "directory", "missing_entry", "other_kind"]
 
 
 def _without_entry(real: Path, path: Path) -> None:
-    """``real`` with one entry of its zip left out (SB3's ``data``; the pointer's model weights)."""
+    """``real`` with one entry left out (SB3's ``data``; the pointer's model weights; the policy's state_dict)."""
     if real.suffix == ".zip":
         with zipfile.ZipFile(real) as src, zipfile.ZipFile(path, "w") as dst:
             for item in src.infolist():
                 if item.filename != "data":
                     dst.writestr(item, src.read(item))
     else:
-        state = torch.load(real, map_location="cpu", weights_only=False)
-        del state["model"]
+        state = torch.load(real, map_location="cpu", weights_only=True)
+        del state["state_dict" if real.name.endswith(".policy.pt") else "model"]
         torch.save(state, path)
 
 
@@ -49,7 +52,7 @@ def damaged(kind: str, suffix: str, folder: Path) -> Path:
     elif kind == "random_bytes":
         path.write_bytes(np.random.default_rng(20).integers(0, 256, 4096, dtype=np.uint8).tobytes())
     elif kind == "json":
-        path.write_text(json.dumps({"format": "armtable-attention/1", "model": {}}))
+        path.write_text(json.dumps({"format": "armtable-attention/2", "model": {}}))
     elif kind == "empty":
         path.write_bytes(b"")
     elif kind == "directory":
@@ -87,13 +90,14 @@ def test_train_resume_from_a_bad_checkpoint_is_one_line_and_writes_nothing(kind,
     assert not out.exists()
 
 
-@pytest.mark.parametrize("suffix", [".pt", ".zip"])
+@pytest.mark.parametrize("trust", [False, True], ids=["", "trusted"])
+@pytest.mark.parametrize("suffix", [".pt", ".zip", ".policy.pt"])
 @pytest.mark.parametrize("kind", DAMAGE)
-def test_evaluating_a_bad_checkpoint_is_one_line_and_writes_nothing(kind, suffix, tmp_path, capsys):
+def test_evaluating_a_bad_checkpoint_is_one_line_and_writes_nothing(kind, suffix, trust, tmp_path, capsys):
     bad = damaged(kind, suffix, tmp_path)
     csv = tmp_path / "eval" / "o.csv"
     argv = ["evaluate", str(bad), "--instances", "obj1", "--no-collision", "--no-bound", "--out", str(csv)]
-    assert main(argv) == 2
+    assert main(argv + (["--trust-checkpoint"] if trust else [])) == 2
     _one_line_error(capsys, bad)
     assert not (tmp_path / "eval").exists()
 
@@ -158,7 +162,7 @@ def test_any_failure_while_reading_a_checkpoint_names_the_file(tmp_path, monkeyp
     else:
         monkeypatch.setattr(zipfile.ZipFile, "namelist", fail)
     with pytest.raises(ValueError, match=rf"^{path}: "):
-        load_agent(path)
+        load_agent(path, trust_checkpoint=True)  # a zip without policy file: unpickled
 
 
 @pytest.mark.parametrize("suffix", [".pt", ".zip"])
@@ -179,5 +183,5 @@ def test_a_zip_entry_claiming_more_bytes_than_the_file_is_refused_before_reading
     monkeypatch.setattr(zipfile.ZipFile, "open", lambda *a, **k: read.append(1))
     monkeypatch.setattr(torch, "load", lambda *a, **k: read.append(1))
     with pytest.raises(ValueError, match=rf"^{path}: .*claims more bytes than the file holds"):
-        load_agent(path)
+        load_agent(path, trust_checkpoint=True)  # a zip without policy file: unpickled
     assert not read

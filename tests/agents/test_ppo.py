@@ -31,7 +31,8 @@ def order_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_a_run_directory_has_what_evaluation_and_resuming_need(order_run):
-    for name in ("config.json", "summary.json", "best_model.zip", "final.zip", "checkpoints/ppo_64_steps.zip"):
+    for name in ("config.json", "summary.json", "best_model.zip", "final.zip", "checkpoints/ppo_64_steps.zip",
+                 "best_model.policy.pt", "final.policy.pt", "checkpoints/ppo_64_steps.policy.pt"):
         assert (order_run / name).is_file(), name
     assert any((order_run / "tb").rglob("events.*"))
     summary = json.loads((order_run / "summary.json").read_text())

@@ -45,14 +45,14 @@ def test_checkpoints_round_trip_and_record_the_run(pointer_run):
     config = json.loads((pointer_run / "config.json").read_text())
     assert summary["timesteps"] >= config["timesteps"] and summary["imitation_batches"] == config["imitation_batches"]
     final, meta = load_attention(pointer_run / "final.pt")
-    state = torch.load(pointer_run / "final.pt", weights_only=False)
+    state = torch.load(pointer_run / "final.pt", weights_only=True)
     for name, tensor in final.state_dict().items():
         assert torch.equal(tensor, state["model"][name])
     assert meta["steps"] == summary["timesteps"]
     best, _ = load_attention(pointer_run / "best.pt")
     assert list((pointer_run / "checkpoints").glob("*.pt")) and list((pointer_run / "tb").iterdir())
     # best.pt is a policy only (small): no optimizer or baseline state.
-    assert "optimizer" not in torch.load(pointer_run / "best.pt", weights_only=False)
+    assert "optimizer" not in torch.load(pointer_run / "best.pt", weights_only=True)
     assert best.config == final.config
 
 
@@ -63,8 +63,8 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
     train_reinforce(first, tmp_path / "part", progress=False)
     resume_from = max((tmp_path / "part" / "checkpoints").glob("*.pt"), key=lambda p: p.stat().st_mtime)
     train_reinforce(config, tmp_path / "part", resume=resume_from, progress=False)
-    a = torch.load(tmp_path / "whole" / "final.pt", weights_only=False)
-    b = torch.load(tmp_path / "part" / "final.pt", weights_only=False)
+    a = torch.load(tmp_path / "whole" / "final.pt", weights_only=True)
+    b = torch.load(tmp_path / "part" / "final.pt", weights_only=True)
     assert a["steps"] == b["steps"]
     for name in a["model"]:
         assert torch.allclose(a["model"][name], b["model"][name], atol=1e-6), name

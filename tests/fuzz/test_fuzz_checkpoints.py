@@ -1,9 +1,11 @@
 """Damaged checkpoints: an agent, or a ``ValueError`` naming the file on one line.
 
 The shipped checkpoints (``agents/checkpoints``: the pointer model's ``.pt``, the MaskablePPO
-``.zip`` files) are truncated at a random byte, have random bytes overwritten or get random
-bytes in front, and are given to :func:`armtable.agents.policies.load_agent`, the reader
-behind ``armtable evaluate`` and suite agents. (``tests/agents/test_bad_checkpoints.py``
+``.zip`` files and their weights-only ``.policy.pt`` files) are truncated at a random byte, have
+random bytes overwritten or get random bytes in front, and are given to
+:func:`armtable.agents.policies.load_agent`, the reader behind ``armtable evaluate`` and suite
+agents (the zips with ``trust_checkpoint``: alone, without their policy files, they are refused
+unread). (``tests/agents/test_bad_checkpoints.py``
 checks the named kinds of damage through the command line.)
 """
 
@@ -49,7 +51,7 @@ def test_a_damaged_checkpoint_loads_or_is_one_value_error(shipped, data):
         path = Path(tmp) / shipped.name
         path.write_bytes(raw)
         try:
-            agent = load_agent(path)
+            agent = load_agent(path, trust_checkpoint=path.suffix == ".zip")
         except ValueError as e:  # InputError is one
             assert str(e).startswith(str(path)) and "\n" not in str(e), repr(e)
             return
