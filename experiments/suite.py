@@ -20,7 +20,8 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
       - method: joint              # joint (armtable.planners.methods.joint.JointOptions fields), robotsp (none
         max_kicks: 50              #   but the seed) or gtsp (armtable.planners.methods.gtsp.GtspOptions)
       - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
-        label: pointer             #   `armtable train`, or a baseline order: nearest_neighbour,
+        label: pointer             #   `armtable train` (read weights-only: a .zip needs its .policy.pt
+                                   #   beside it; suites cannot unpickle), or a baseline order: nearest_neighbour,
         placement: dm              #   clustered_lkh, matrix_lkh, greedy_move; optional: placement (a
         decode: sample             #   method of Table II; default gm, "agent" (its own path) for a
         samples: 16                #   TableAngle agent and greedy_move), decode (greedy or sample),

@@ -22,6 +22,7 @@ import pytest
 import torch
 
 from armtable.agents.attention import AttentionConfig
+from armtable.agents.policy_file import POLICY_SUFFIX, load_policy_file
 from armtable.agents.ppo import PPOConfig, load_model, train_ppo
 from armtable.agents.reinforce import CHECKPOINT_FORMAT, ReinforceConfig, _read_state, load_attention, train_reinforce
 
@@ -56,10 +57,16 @@ def _steps(algo: str, path: Path) -> int:
 
 
 def _checkpoints(algo: str, folder: Path) -> dict[Path, int]:
-    """Every file of ``folder`` that looks like a checkpoint, loaded, with its steps; anything else is a temp file."""
+    """Every file of ``folder`` that looks like a checkpoint, loaded, with its steps; anything else is a temp file.
+
+    A zip's policy file (``X.policy.pt``, written after the zip) must be of that zip, with its steps.
+    """
     found = {}
     for path in sorted(folder.iterdir()):
-        if path.suffix == SUFFIX[algo]:
+        if algo == "ppo" and path.name.endswith(POLICY_SUFFIX) and not path.name.startswith("."):
+            zip_path = path.with_name(path.name.removesuffix(POLICY_SUFFIX) + ".zip")
+            assert load_policy_file(path, zip_path=zip_path).num_timesteps == _steps(algo, zip_path), path.name
+        elif path.suffix == SUFFIX[algo]:
             assert not path.name.startswith("."), f"a temp file that looks like a checkpoint: {path.name}"
             found[path] = _steps(algo, path)
         else:  # write_atomic's temp file of a save that the kill cut short
