@@ -6,10 +6,12 @@
 - :mod:`armtable.agents.reinforce` - its training: imitation of LKH on the move-time matrix, then
   REINFORCE (leave-one-out or greedy-rollout baseline), resumable run directories;
 - :mod:`armtable.agents.ppo` - sb3-contrib's MaskablePPO on ``GoalOrdering-v0`` and ``TableAngle-v0``;
+- :mod:`armtable.agents.policy_file` - the weights-only policy file beside each MaskablePPO zip
+  (``X.zip`` -> ``X.policy.pt``): what evaluation reads instead of unpickling the zip;
 - :mod:`armtable.agents.policies` - agents and baseline orders behind one ``plan(instance)`` interface;
 - :mod:`armtable.agents.evaluate` - orders placed by a planner method, verified, written with a CSV;
   used by ``armtable evaluate`` and by the experiments runner's ``agent:`` entries;
-- :mod:`armtable.cli.learn` - ``armtable train`` and ``armtable evaluate``.
+- :mod:`armtable.cli.learn` - ``armtable train``, ``armtable evaluate`` and ``armtable convert-checkpoint``.
 
 Shipped checkpoints are in ``agents/checkpoints/`` (its README gives the command that
 reproduces each). Dependencies: agents -> envs -> planners; nothing here imports experiments.

@@ -303,8 +303,13 @@ def test_old_format_pointer_checkpoints_are_refused_until_converted(pointer_run,
     assert _greedy(load_attention(old, trust_checkpoint=True)[0], small_instances) == reference
     new = tmp_path / "new.pt"
     assert main(["convert-checkpoint", str(old), "--out", str(new)]) == 0
+    assert capsys.readouterr().err == f"converted {old} -> {new}\n"
     assert torch.load(new, weights_only=True)["format"] == CHECKPOINT_FORMAT
     assert _greedy(load_attention(new)[0], small_instances) == reference
+    out = tmp_path / "run"
+    argv = ["train", "--algo", "reinforce", "--timesteps", "64", "--resume", str(old), "--out", str(out)]
+    assert main(argv) == 2  # resuming reads the same way
+    assert "old checkpoint format" in _one_line(capsys, old) and not out.exists()
     with pytest.raises(TypeError, match=r"state\.extra: Payload is not a tensor or plain data"):
         save_checkpoint(tmp_path / "never.pt", {**state, "extra": Payload(tmp_path / "marker")})
     assert not (tmp_path / "never.pt").exists() and not (tmp_path / "marker").exists()
