@@ -23,6 +23,7 @@ Use it by name through :data:`POLICY_KWARGS`-style ``policy_kwargs`` or the clas
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import torch
@@ -72,10 +73,15 @@ class GoalAttention(nn.Module):
     """SB3's ``mlp_extractor`` slot: ``(B, features) -> (logits (B, M), value latent (B, 3d))``.
 
     ``latent_dim_pi`` is M: the actor's latent *is* the logits (the policy's ``action_net`` is the
-    identity), one per goal from one shared scoring head.
+    identity), one per goal from one shared scoring head. A goal's logit is a prior, minus
+    ``exp(log_sharpness)`` (1/s, learned; ``prior_sharpness`` at the start) times its
+    ``move_time``, plus the learned score, whose last layer starts at zero: an untrained policy
+    is a softened greedy_move on the observed move times, and learning changes it where the
+    quickest move is not the best.
     """
 
-    def __init__(self, max_goals: int, embed_dim: int = 64, heads: int = 4, layers: int = 2) -> None:
+    def __init__(self, max_goals: int, embed_dim: int = 64, heads: int = 4, layers: int = 2,
+                 prior_sharpness: float = 50.0) -> None:  # fmt: skip
         super().__init__()
         self.max_goals = max_goals
         self.latent_dim_pi = max_goals
@@ -86,6 +92,9 @@ class GoalAttention(nn.Module):
                                            batch_first=True, norm_first=True)  # fmt: skip
         self.encoder = nn.TransformerEncoder(layer, layers, enable_nested_tensor=False)
         self.score = nn.Sequential(nn.Linear(2 * embed_dim + 1, embed_dim), nn.ReLU(), nn.Linear(embed_dim, 1))
+        nn.init.zeros_(self.score[-1].weight)  # the learned score starts at 0: the prior alone
+        nn.init.zeros_(self.score[-1].bias)
+        self.log_sharpness = nn.Parameter(torch.tensor(math.log(prior_sharpness)))
 
     def _encode(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
         """Goal tokens ``(B, M, d)``, state token ``(B, d)``, raw goal features ``(B, M, F)``, valid ``(B, M)``."""
@@ -101,7 +110,8 @@ class GoalAttention(nn.Module):
     def _logits(self, goal: torch.Tensor, state: torch.Tensor, raw: torch.Tensor) -> torch.Tensor:
         move_time = raw[..., 13:14]  # the feature greedy_move decides by, straight into the head
         pair = torch.cat([goal, state[:, None, :].expand_as(goal), move_time], dim=-1)
-        return self.score(pair).squeeze(-1)
+        prior = -self.log_sharpness.exp() * move_time.squeeze(-1)  # the quicker the move, the likelier
+        return prior + self.score(pair).squeeze(-1)
 
     def _value_latent(self, goal: torch.Tensor, state: torch.Tensor, raw: torch.Tensor, valid: torch.Tensor
                       ) -> torch.Tensor:  # fmt: skip
@@ -127,25 +137,33 @@ class GoalAttention(nn.Module):
 class GoalAttentionPolicy(MaskableActorCriticPolicy):
     """MaskablePPO's actor-critic with :class:`GoalTokens` and :class:`GoalAttention`: any N up to ``max_goals``.
 
-    Keyword arguments beyond SB3's: ``embed_dim`` (d, 64), ``heads`` (4), ``layers`` (2). The
+    Keyword arguments beyond SB3's: ``embed_dim`` (d, 64), ``heads`` (4), ``layers`` (2),
+    ``prior_sharpness`` (1/s, 50: see :class:`GoalAttention`), ``env_kwargs`` (the env settings
+    the policy was trained with and must be run with, plain data, e.g. ``{"check_quickest":
+    True}``; :class:`armtable.agents.policies.PPOOrderingAgent` makes its env with them). The
     value head is a small MLP over the pooled latent; weights keep PyTorch's default
     initialisation (``ortho_init=False``).
     """
 
     def __init__(self, observation_space: spaces.Dict, action_space: spaces.Discrete, lr_schedule: Any,
-                 embed_dim: int = 64, heads: int = 4, layers: int = 2, **kwargs: Any) -> None:  # fmt: skip
+                 embed_dim: int = 64, heads: int = 4, layers: int = 2, prior_sharpness: float = 50.0,
+                 env_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:  # fmt: skip
+        self.env_kwargs = dict(env_kwargs or {})
         self.embed_dim, self.heads, self.layers = int(embed_dim), int(heads), int(layers)
+        self.prior_sharpness = float(prior_sharpness)
         kwargs.setdefault("ortho_init", False)
         kwargs["features_extractor_class"] = GoalTokens
         super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(embed_dim=self.embed_dim, heads=self.heads, layers=self.layers)
+        data.update(embed_dim=self.embed_dim, heads=self.heads, layers=self.layers,
+                    prior_sharpness=self.prior_sharpness, env_kwargs=self.env_kwargs)  # fmt: skip
         return data
 
     def _build_mlp_extractor(self) -> None:
-        self.mlp_extractor = GoalAttention(self.features_extractor.max_goals, self.embed_dim, self.heads, self.layers)
+        self.mlp_extractor = GoalAttention(self.features_extractor.max_goals, self.embed_dim, self.heads, self.layers,
+                                           self.prior_sharpness)  # fmt: skip
 
     def _build(self, lr_schedule: Any) -> None:
         super()._build(lr_schedule)

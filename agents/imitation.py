@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["Demonstrations", "collect_demonstrations", "pretrain"]
+__all__ = ["Demonstrations", "collect_demonstrations", "merge", "pretrain"]
 
 
 @dataclass
@@ -42,9 +42,14 @@ class Demonstrations:
 
 
 def collect_demonstrations(env: Any, teacher: Callable[[Any], int], episodes: int, *, seed: int = 0,
-                           progress: bool = False) -> Demonstrations:  # fmt: skip
-    """``episodes`` episodes of ``teacher(env) -> action`` in ``env`` (a Gymnasium env, maybe wrapped, whose
-    ``unwrapped`` has ``action_masks()``).
+                           actor: Callable[[Any, Any], int] | None = None, progress: bool = False
+                           ) -> Demonstrations:  # fmt: skip
+    """``episodes`` episodes labelled by ``teacher(env) -> action`` in ``env`` (a Gymnasium env, maybe wrapped,
+    whose ``unwrapped`` has ``action_masks()``).
+
+    The teacher's action is the label of every step; the step itself takes ``actor(obs, env)``
+    if given (DAgger, Ross et al. 2011: the states the student visits, labelled by the teacher),
+    else the teacher's action. Returns-to-go are those of the episodes as played.
 
     Episode ``k`` is ``env.reset(seed=seed + k)``; the return-to-go of a step is the sum of the
     rewards from it to the episode's end (no discount: the env's reward is minus the time, s).
@@ -63,7 +68,8 @@ def collect_demonstrations(env: Any, teacher: Callable[[Any], int], episodes: in
                 obs_rows[key].append(np.asarray(obs[key], dtype=np.float32))
             masks.append(mask)
             actions.append(action)
-            obs, reward, terminated, truncated, _ = env.step(action)
+            taken = action if actor is None else int(actor(obs, env))
+            obs, reward, terminated, truncated, _ = env.step(taken)
             rewards.append(float(reward))
             done = terminated or truncated
         returns += list(np.cumsum(rewards[::-1])[::-1])
@@ -73,6 +79,13 @@ def collect_demonstrations(env: Any, teacher: Callable[[Any], int], episodes: in
                   file=sys.stderr, flush=True)  # fmt: skip
     return Demonstrations({k: np.stack(v) for k, v in obs_rows.items()}, np.stack(masks), np.asarray(actions),
                           np.asarray(returns, dtype=np.float32), np.asarray(totals))  # fmt: skip
+
+
+def merge(a: Demonstrations, b: Demonstrations) -> Demonstrations:
+    """The rows of ``a`` then those of ``b`` (DAgger's aggregated data set)."""
+    return Demonstrations({k: np.concatenate([a.obs[k], b.obs[k]]) for k in a.obs}, np.concatenate([a.masks, b.masks]),
+                          np.concatenate([a.actions, b.actions]), np.concatenate([a.returns, b.returns]),
+                          np.concatenate([a.episode_returns, b.episode_returns]))  # fmt: skip
 
 
 def pretrain(policy: Any, data: Demonstrations, *, epochs: int = 10, batch_size: int = 256, lr: float = 1e-3,

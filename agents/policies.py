@@ -184,7 +184,9 @@ class PPOOrderingAgent(_PPOAgent):
         from armtable.envs.goal_ordering import GoalOrderingEnv
 
         checks = "lazy" if "move_exact" in self.model.observation_space.spaces else "eager"  # v1 or v0
-        return GoalOrderingEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals, checks=checks)
+        settings = dict(getattr(getattr(self.model, "policy", None), "env_kwargs", {}))  # as it was trained
+        return GoalOrderingEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals, checks=checks,
+                               **settings)  # fmt: skip
 
 
 class PPOTableAngleAgent(_PPOAgent):

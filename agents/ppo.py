@@ -47,8 +47,8 @@ import numpy as np
 
 from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, write_atomic, write_json
 
-__all__ = ["DISTRIBUTIONS", "ENV_NAMES", "PPOConfig", "load_model", "make_env", "save_model", "train_ppo",
-           "training_generator"]  # fmt: skip
+__all__ = ["DISTRIBUTIONS", "ENV_NAMES", "PPOConfig", "env_kwargs", "load_model", "make_env", "save_model",
+           "train_ppo", "training_generator"]  # fmt: skip
 
 #: ``--env`` names of ``armtable train`` and their Gymnasium ids.
 ENV_NAMES: dict[str, str] = {"goal_ordering": "armtable/GoalOrdering-v1", "table_angle": "armtable/TableAngle-v1"}
@@ -72,8 +72,13 @@ class PPOConfig:
     distribution : ``"paper"`` (even faces, fixed tool spin) or ``"mixed"`` (see :func:`training_generator`).
     imitation_episodes / imitation_epochs / imitation_lr : behaviour cloning of ``greedy_move``
         before PPO (attention policy only; 0 episodes: none).
+    dagger_rounds : DAgger rounds after the cloning: ``imitation_episodes // 2`` episodes of
+        the student's own play, labelled by the teacher, added to the data, then
+        ``imitation_epochs // 2`` epochs on all of it.
     n_envs : episodes stepped side by side (SB3 ``DummyVecEnv``; one process).
     verdict_cache : folder of the persisted collision verdicts ("": the run's ``verdicts/``).
+    check_quickest : GoalOrdering's ``check_quickest`` (the observation has the exact time of
+        every goal that could be the quickest; see :class:`armtable.envs.goal_ordering.GoalOrderingEnv`).
     instances : instance JSON files or folders of them (``armtable generate``) to train on
         instead of a random pool ("": the pool); validation then plays these same objects, and
         ``pool_size``, ``eval_pool_size``, ``pool_seed``, ``distribution`` and ``n_goals`` are not used.
@@ -99,12 +104,14 @@ class PPOConfig:
     target_kl: float = 0.03
     gamma: float = 1.0
     gae_lambda: float = 0.95
-    imitation_episodes: int = 384
-    imitation_epochs: int = 12
+    imitation_episodes: int = 256
+    imitation_epochs: int = 8
     imitation_lr: float = 1e-3
+    dagger_rounds: int = 2
+    check_quickest: bool = True
     embed_dim: int = 64
-    eval_freq: int = 1_024
-    checkpoint_freq: int = 4_096
+    eval_freq: int = 4_096
+    checkpoint_freq: int = 8_192
     verdict_cache: str = ""
     instances: tuple[str, ...] = ()
 
@@ -124,8 +131,9 @@ class PPOConfig:
         for name in counts:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if self.imitation_episodes < 0:
-            raise ValueError(f"imitation_episodes must be >= 0, got {self.imitation_episodes}")
+        for name in ("imitation_episodes", "dagger_rounds"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         for name in ("learning_rate", "imitation_lr", "clip_range", "target_kl"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
@@ -188,6 +196,11 @@ def _load_instances(specs: tuple[str, ...]) -> list[Any]:
     return [resolve_instance(p) for p in paths]
 
 
+def env_kwargs(config: PPOConfig) -> dict[str, Any]:
+    """The env settings beyond the id that ``config`` trains with (and its policy must be run with)."""
+    return {"check_quickest": True} if config.env == "goal_ordering" and config.check_quickest else {}
+
+
 def make_env(config: PPOConfig, pool_seed: int, pool_size: int, *, oracles: Any | None = None,
              verdict_cache: str | Path | None = None) -> Any:  # fmt: skip
     """One env of ``config.env`` over a pool of objects (:func:`training_generator`), in a ``Monitor``."""
@@ -198,7 +211,7 @@ def make_env(config: PPOConfig, pool_seed: int, pool_size: int, *, oracles: Any 
 
     generator = training_generator(config, pool_seed, pool_size)
     env = gym.make(ENV_NAMES[config.env], generator=generator, max_goals=config.max_goals, oracles=oracles,
-                   verdict_cache=None if oracles is not None else verdict_cache)  # fmt: skip
+                   verdict_cache=None if oracles is not None else verdict_cache, **env_kwargs(config))  # fmt: skip
     return Monitor(env)
 
 
@@ -236,7 +249,7 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
             batch_size=config.batch_size, n_epochs=config.n_epochs, learning_rate=config.learning_rate,
             clip_range=config.clip_range, ent_coef=config.ent_coef, target_kl=config.target_kl, gamma=config.gamma,
             gae_lambda=config.gae_lambda, seed=config.seed, tensorboard_log=tb, device="cpu", verbose=0,
-            policy_kwargs={"embed_dim": config.embed_dim} if attention else None,
+            policy_kwargs={"embed_dim": config.embed_dim, "env_kwargs": env_kwargs(config)} if attention else None,
         )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", {"algo": "ppo", **config.to_dict()})
@@ -280,7 +293,7 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
     T, finished share); with cloning also ``validation_return_cloned``, ``validation_cloned``,
     ``imitation`` (the last epoch's losses and accuracy) and ``imitation_steps``.
     """
-    from armtable.agents.imitation import collect_demonstrations, pretrain
+    from armtable.agents.imitation import collect_demonstrations, merge, pretrain
     from armtable.envs.goal_ordering import greedy_move_action
 
     if config.env != "goal_ordering":
@@ -296,6 +309,16 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
                                   progress=progress)  # fmt: skip
     stats = pretrain(model.policy, demo, epochs=config.imitation_epochs, lr=config.imitation_lr, seed=config.seed,
                      progress=progress)  # fmt: skip
+
+    def student(obs: dict[str, np.ndarray], env: Any) -> int:
+        return int(model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=False)[0])
+
+    for round_ in range(1, config.dagger_rounds + 1):  # the student's states, the teacher's labels
+        more = collect_demonstrations(train, greedy_move_action, max(1, config.imitation_episodes // 2),
+                                      seed=config.seed * 100_003 + 10_000 * round_, actor=student)  # fmt: skip
+        demo = merge(demo, more)
+        stats = pretrain(model.policy, demo, epochs=max(1, config.imitation_epochs // 2), lr=config.imitation_lr,
+                         seed=config.seed + round_, progress=progress)  # fmt: skip
     cloned = validation.run(model)
     if progress:
         print(f"cloned policy on the validation pool: mean return {cloned:.4f}", file=sys.stderr, flush=True)

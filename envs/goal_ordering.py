@@ -105,6 +105,13 @@ class GoalOrderingEnv(ArmTableEnv):
     - ``viewer``: a :class:`armtable.envs.viewer.CellViewer` (default: a new one).
     - ``render_mode``: None, ``"rgb_array"`` or ``"human"``.
     - ``oracle_cache``: how many instances' oracles to keep.
+    - ``check_quickest`` (v1 only): each step, also check goals in increasing ``move_time``
+      bound until no unchecked bound is below the quickest collision-free move found
+      (greedy_move's procedure). ``move_time`` is then exact for every goal that could be the
+      quickest (``move_exact`` says which) and blocked ones among them are masked out; the
+      rest keep bounds no lower than it. About greedy_move's cost per step; what a policy that
+      must know the true quickest move (as :class:`armtable.agents.goal_attention.GoalAttentionPolicy`
+      does) is trained and run with.
     - ``collision``: what a collision-free move is, for the mask, the move times and the
       placement: ``"certified"`` (every configuration of the move; the default) or ``"sampled"``
       (1-degree samples, the paper's); ``margin`` (m): certified clearance of every link but the
@@ -151,7 +158,11 @@ class GoalOrderingEnv(ArmTableEnv):
         checks: str = "eager",
         verdict_cache: str | os.PathLike[str] | None = None,
         oracles: OraclePool | None = None,
+        check_quickest: bool = False,
     ) -> None:
+        if check_quickest and checks != "lazy":
+            raise ValueError("check_quickest is for checks='lazy' (v1); v0 checks every goal anyway")
+        self.check_quickest = bool(check_quickest)
         super().__init__(
             generator=generator,
             max_goals=max_goals,
@@ -186,6 +197,8 @@ class GoalOrderingEnv(ArmTableEnv):
         if len(todo) and not st.done:
             last = len(todo) == 1
             if self.checks == "lazy":  # what this episode learned here, else the lower bound
+                if self.check_quickest:
+                    self._check_quickest(todo, last)
                 v = np.array([self._tried.get(int(g), (-2, np.nan))[0] for g in todo])
                 t = np.array([self._tried.get(int(g), (-2, np.nan))[1] for g in todo])
                 t = np.where(v == -2, self.oracle.lower_bound(st.position)[todo], t)
@@ -195,6 +208,25 @@ class GoalOrderingEnv(ArmTableEnv):
         self._allowed = np.zeros(self.max_goals, dtype=bool)
         self._allowed[:n] = self._near_vertex != -1
         self._allowed[:n][st.visited] = False
+
+    def _check_quickest(self, todo: np.ndarray, last: bool) -> None:
+        """``check_quickest``: check goals by increasing lower bound until none left could be quicker.
+
+        greedy_move's procedure (:func:`greedy_move_action`): afterwards every goal whose bound is
+        below the quickest collision-free move found has its exact time (or is known blocked).
+        """
+        position = self.state.position
+        bound = self.oracle.lower_bound(position)[todo]
+        best = min((t for v, t in self._tried.values() if v >= 0), default=np.inf)
+        for k in np.lexsort((todo, bound)):
+            g = int(todo[k])
+            if not np.isfinite(bound[k]) or bound[k] > best:
+                break
+            if g not in self._tried:
+                v, t = self.oracle.nearest(position, [g], home_check=last)
+                self._tried[g] = (int(v[0]), float(t[0]))
+                if v[0] >= 0:
+                    best = min(best, float(t[0]))
 
     @property
     def move_times(self) -> np.ndarray:

@@ -42,7 +42,8 @@ def trained(tiny_set, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("tiny_run")
     config = PPOConfig(timesteps=3000, instances=(str(folder),), n_goals=(6, 6), max_goals=6, imitation_episodes=16,
                        imitation_epochs=20, n_envs=2, n_steps=64, batch_size=64, n_epochs=4, eval_freq=128,
-                       checkpoint_freq=10**6, embed_dim=32, learning_rate=3e-4, clip_range=0.2, ent_coef=0.01)  # fmt: skip
+                       checkpoint_freq=10**6, embed_dim=32, learning_rate=3e-4, clip_range=0.2,
+                       ent_coef=0.01)  # fmt: skip
     train_ppo(config, out, progress=False)
     return out
 
