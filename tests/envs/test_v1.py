@@ -229,3 +229,33 @@ def test_a_table_angle_order_of_huge_fractional_or_boolean_entries_is_a_value_er
     instance = random_instance(3, np.random.default_rng(1))
     with pytest.raises(ValueError, match=r"options\['order'\]: not goal indices"):
         env.reset(seed=0, options={"instance": instance, "order": bad})
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_check_quickest_makes_the_quickest_move_certain_from_the_observation(pool, masked_choice, seed):
+    """With ``check_quickest`` the observation alone gives greedy_move's choice, and what it shows
+    is v0's exact time wherever it says exact; unchecked bounds are never below the quickest."""
+    from armtable.envs.goal_ordering import greedy_move_action
+
+    v0, _ = _pair("GoalOrdering", pool)
+    quick = gym.make("armtable/GoalOrdering-v1", generator=pool, max_goals=8, check_quickest=True).unwrapped
+    (o0, i0), (o1, i1) = v0.reset(seed=seed), quick.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    done = False
+    while not done:
+        allowed = i1["action_mask"] > 0
+        exact = (o1["move_exact"] > 0) & allowed
+        assert exact.any()
+        np.testing.assert_allclose(o1["move_time"][exact], o0["move_time"][exact], rtol=1e-6)
+        quickest = o1["move_time"][exact].min()
+        assert np.all(o1["move_time"][allowed & ~exact] >= quickest - 1e-6)
+        assert np.isclose(quickest, o0["move_time"][i0["action_mask"] > 0].min(), rtol=1e-6)
+        assert greedy_move_action(quick) == greedy_move_action(v0)
+        a = masked_choice(rng, i0["action_mask"])  # an action both allow: the same transition
+        (o0, r0, done, _, i0), (o1, r1, d1, _, i1) = v0.step(a), quick.step(a)
+        assert r0 == pytest.approx(r1) and done == d1
+
+
+def test_check_quickest_is_only_for_lazy_checks(pool):
+    with pytest.raises(ValueError, match="check_quickest"):
+        gym.make("armtable/GoalOrdering-v0", generator=pool, max_goals=8, check_quickest=True)
