@@ -10,6 +10,7 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
       - obj1                       # a paper object obj1..obj6, or a path to an instance JSON file
       - file: my/instance.json     # an instance file (relative paths: from the YAML's folder)
       - random: {goals: [25, 50], seeds: [1, 2, 3], random_spin: false}
+      - random: {goals: [40], seeds: [1], random_spin: true, face_weights: "top=1,-x=3,-y=2"}
     methods:                       # required, non-empty
       - gm                         # a method of Table II with the suite's settings
       - method: rs_dm1             # a method with its own SolverOptions fields (s, rad)
@@ -56,7 +57,7 @@ _DEFAULT_TIME_LIMIT = 1200.0
 _TOP = ("name", "description", "time_limit", "seeds", "instances", "methods")
 _MINIMUM = {"max_orders": 1}
 _AGENT = ("agent", "label", "placement", "decode", "samples", "improve")
-_RANDOM = ("goals", "seeds", "random_spin")
+_RANDOM = ("goals", "seeds", "random_spin", "face_weights")
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,8 @@ class InstanceRef:
     """Where a run's instance comes from; small and picklable, built in the worker.
 
     kind : ``"paper"`` (``name`` is obj1..obj6), ``"file"`` (``path``, its ``sha256``) or
-        ``"random"`` (``seed``, ``random_spin``).
+        ``"random"`` (``seed``, ``random_spin``, ``face_weights``: ``"FACE=W,..."`` as in
+        ``armtable generate random --face-weights``, or None for even faces).
     n_goals : N, known before the instance is built (the generator's input for ``"random"``).
     """
 
@@ -75,6 +77,7 @@ class InstanceRef:
     sha256: str | None = None
     seed: int | None = None
     random_spin: bool = False
+    face_weights: str | None = None
 
     def key(self) -> dict[str, Any]:
         """What identifies the instance in a run id (a file by its contents, not its place)."""
@@ -82,13 +85,16 @@ class InstanceRef:
             return {"paper": self.name}
         if self.kind == "file":
             return {"file": self.name, "sha256": self.sha256}
-        return {"random": {"goals": self.n_goals, "seed": self.seed, "random_spin": self.random_spin}}
+        key = {"goals": self.n_goals, "seed": self.seed, "random_spin": self.random_spin}
+        if self.face_weights is not None:  # absent for even faces: the run ids of earlier suites stay
+            key["face_weights"] = self.face_weights
+        return {"random": key}
 
     def build(self):  # -> armtable.planners.problem.instance.Instance
         """The instance itself (generated or loaded)."""
         import numpy as np
 
-        from armtable.planners.problem.generator import paper_instance, random_instance
+        from armtable.planners.problem.generator import paper_instance, parse_face_weights, random_instance
         from armtable.planners.problem.instance import load_instance
 
         if self.kind == "paper":
@@ -96,7 +102,8 @@ class InstanceRef:
         if self.kind == "file":
             return load_instance(self.path)
         rng = np.random.default_rng(self.seed)
-        return random_instance(self.n_goals, rng, name=self.name, random_spin=self.random_spin)
+        weights = None if self.face_weights is None else parse_face_weights(self.face_weights)
+        return random_instance(self.n_goals, rng, name=self.name, random_spin=self.random_spin, face_weights=weights)
 
 
 @dataclass(frozen=True)
@@ -212,11 +219,21 @@ def _parse_instance(item: Any, source: str, where: str, base: Path) -> list[Inst
     if isinstance(item, dict) and len(item) == 1 and "random" in item:
         r = Fields(item["random"], source, f"{where}.random", _RANDOM)
         spin = r.boolean("random_spin", False)
+        weights = r.get("face_weights")
+        if weights is not None:
+            from armtable.planners.problem.generator import parse_face_weights
+
+            if not isinstance(weights, str):
+                raise InputError(source, f"{where}.random.face_weights", f"expected 'FACE=W,...', got {weights!r}")
+            try:
+                parse_face_weights(weights)
+            except ValueError as exc:
+                raise InputError(source, f"{where}.random.face_weights", str(exc)) from None
         refs = []
         for n in r.integers("goals", minimum=1, maximum=MAX_GOALS):
             for seed in r.integers("seeds", minimum=0, maximum=MAX_SEED):
-                name = f"random_n{n}_s{seed}" + ("_spin" if spin else "")
-                refs.append(InstanceRef("random", name, n, seed=seed, random_spin=spin))
+                name = f"random_n{n}_s{seed}" + ("_uneven" if weights else "") + ("_spin" if spin else "")
+                refs.append(InstanceRef("random", name, n, seed=seed, random_spin=spin, face_weights=weights))
         return refs
     raise InputError(source, where, "expected a paper object name, a file path, {file: PATH} or {random: {...}}")
 

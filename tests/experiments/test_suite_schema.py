@@ -155,3 +155,15 @@ def test_run_ids_are_stable_and_depend_on_instance_settings_and_seed():
     suite = load_suite("paper")
     assert [r.run_id for r in plan_runs(suite)] == [r.run_id for r in plan_runs(load_suite("paper"))]
     assert len({r.run_id for r in plan_runs(suite)}) == 36
+
+
+def test_random_instances_may_have_uneven_faces_and_their_run_ids_say_so(tmp_path):
+    base = "name: s\ninstances:\n  - random: {goals: [30], seeds: [3]%s}\nmethods: [gm]\n"
+    even = _load(tmp_path, base % "").instances[0]
+    uneven = _load(tmp_path, base % ', random_spin: true, face_weights: "top=1,-x=3"').instances[0]
+    assert even.key() == {"random": {"goals": 30, "seed": 3, "random_spin": False}}  # as before face weights
+    assert uneven.key()["random"]["face_weights"] == "top=1,-x=3" and uneven.name.endswith("_uneven_spin")
+    faces = [g.face for g in uneven.build().goals]
+    assert set(faces) == {"top", "-x"} and faces.count("-x") > faces.count("top")
+    with pytest.raises(InputError, match=r"instances\[0\]\.random\.face_weights: unknown face 'up'"):
+        _load(tmp_path, base % ', face_weights: "up=1"')
