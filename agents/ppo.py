@@ -264,6 +264,7 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
             curve.append({"steps": 0, "mean_return": summary["validation_return_cloned"],
                           **summary["validation_cloned"]})  # fmt: skip
             write_json(out / "learning_curve.json", curve)
+        write_json(out / "summary.json", summary)  # the teacher's and the clone's figures, during training too
     callback = _callbacks(config, out, validation, curve)
     remaining = max(0, config.timesteps - model.num_timesteps)
     interrupted = False

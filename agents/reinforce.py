@@ -17,7 +17,8 @@ from the policy; the cost of an order is its tour length on the move-time matrix
   updates), while the leave-one-out mean is centred from the first update.
 
 A run directory holds ``config.json``, ``checkpoints/step_<k>.pt`` (full state, resumable),
-``best.pt`` (the policy with the shortest validation tours: what evaluation loads), ``final.pt``
+``best.pt`` (the policy with the shortest validation tours: what evaluation loads), ``final.pt``,
+``learning_curve.json`` (the validation cost after every epoch, ``armtable experiments curve``)
 and TensorBoard logs under ``tb/``. ``timesteps`` counts decoded goals: the sum of N over the
 training instances seen. Ctrl-C stops after saving ``interrupted.pt``; ``best.pt`` is kept.
 
@@ -409,6 +410,9 @@ class ReinforceTrainer:
         self.val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1])
                                          for it in self.val]))  # fmt: skip
         self.base_val = self.validation_costs(self.baseline)
+        self.curve = self._read_curve() if resume is not None else []
+        if resume is None:
+            self.curve.append({"steps": 0, "validation_cost_s": float(self.base_val.mean()), "cost": config.cost})
         if resume is None:
             self.best_val = float(self.base_val.mean())
         self.writer = _writer(self.out)
@@ -443,6 +447,17 @@ class ReinforceTrainer:
             s.update(baseline=self.baseline.state_dict(), optimizer=self.optimizer.state_dict(),
                      rng={"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()})  # fmt: skip
         return s
+
+    def _read_curve(self) -> list[dict[str, Any]]:
+        """The run's learning curve up to the resumed checkpoint (empty if none or unreadable)."""
+        import json
+
+        try:
+            points = json.loads((self.out / "learning_curve.json").read_text())
+        except (OSError, ValueError):
+            return []
+        done = self.imitated + self.steps
+        return [p for p in points if isinstance(p, dict) and isinstance(p.get("steps"), int) and p["steps"] <= done]
 
     def validation_costs(self, model: AttentionModel) -> np.ndarray:
         """``(val_size,)``: the cost (``config.cost``) of ``model``'s greedy order of each validation object (s)."""
@@ -514,6 +529,8 @@ class ReinforceTrainer:
         self.writer.add_scalar("val/greedy_cost", float(cand_val.mean()), x)
         self.writer.add_scalar("val/baseline_cost", float(self.base_val.mean()), x)
         self.writer.add_scalar("train/distance_weight", float(self.model.distance_weight.detach()), x)
+        self.curve.append({"steps": x, "validation_cost_s": float(cand_val.mean()), "cost": cfg.cost})
+        write_json(self.out / "learning_curve.json", self.curve)
         if cand_val.mean() < self.best_val:
             self.best_val = float(cand_val.mean())
             save_checkpoint(self.out / "best.pt", self.state("policy"))

@@ -56,6 +56,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_curve(args: argparse.Namespace) -> int:
+    from armtable.experiments.curves import learning_curve_png
+    from armtable.planners.fileio import check_output_file
+
+    check_output_file(args.out, "--out")
+    path = learning_curve_png(args.run, args.out, title=args.title)
+    print(f"learning curve of {args.run} -> {path}", file=sys.stderr)
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``experiments run`` and ``experiments report`` to ``subparsers``; returns the new parser.
 
@@ -79,4 +89,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p = sub.add_parser("report", help="rebuild report.md and the figures from DIR/results.csv")
     p.add_argument("dir", help="output folder of `experiments run`")
     p.set_defaults(func=_cmd_report)
+
+    c = sub.add_parser("curve", help="draw a training run's validation T against steps (PNG)")
+    c.add_argument("run", help="run directory of `armtable train` (its learning_curve.json)")
+    c.add_argument("--out", required=True, help="PNG file to write")
+    c.add_argument("--title", help="figure title (default: the run's name)")
+    c.set_defaults(func=_cmd_curve)
     return e
