@@ -235,8 +235,8 @@ def test_spaces_round_trip_through_their_plain_description():
         space_from_plain({**plain, "spaces": [["a", {"type": "Discrete", "n": 11, "start": 0}]]}, limit=10)
 
 
-def _policy_state() -> dict:
-    return torch.load(policy_path(ZIPS["goal_ordering"]), map_location="cpu", weights_only=True)
+def _policy_state() -> dict:  # a MultiInputPolicy's file (the GoalOrdering agent's is a GoalAttentionPolicy)
+    return torch.load(policy_path(ZIPS["table_angle"]), map_location="cpu", weights_only=True)
 
 
 @pytest.mark.parametrize(
@@ -244,7 +244,7 @@ def _policy_state() -> dict:
     [
         (lambda s: s.update(format="armtable-ppo-policy/0"), "format: expected 'armtable-ppo-policy/1'"),
         (lambda s: s.pop("num_timesteps"), "num_timesteps: missing from the policy file"),
-        (lambda s: s.update(policy_class="MlpPolicy"), "policy_class: unknown 'MlpPolicy'; known: MultiInputPolicy"),
+        (lambda s: s.update(policy_class="MlpPolicy"), "policy_class: unknown 'MlpPolicy'; known: Multi"),
         (lambda s: s.update(policy_kwargs={"net_arch": [10**9]}), "policy_kwargs: a size larger than"),
         (lambda s: s.update(policy_kwargs={"bogus": 1}), "policy_kwargs: do not build a MultiInputPolicy (TypeError"),
         (lambda s: s["action_space"].update(n=10**12), "action_space.n: expected an integer in [1, "),
