@@ -29,7 +29,8 @@ from armtable.agents.reinforce import CHECKPOINT_FORMAT, ReinforceConfig, _read_
 #: Tiny settings: checkpoints every 64 env steps (ppo) or every epoch of 3 batches (reinforce).
 SETTINGS = {
     "ppo": {"max_goals": 8, "pool_size": 2, "eval_pool_size": 1, "n_steps": 64, "batch_size": 32, "n_epochs": 1,
-            "eval_freq": 64, "checkpoint_freq": 64},
+            "eval_freq": 64, "checkpoint_freq": 64, "n_envs": 1, "imitation_episodes": 4, "imitation_epochs": 1,
+            "dagger_rounds": 1},
     "reinforce": {"pool_size": 6, "val_size": 4, "batch_size": 4, "samples": 4, "epoch_batches": 3,
                   "imitation_batches": 3, "keep_checkpoints": 1000,
                   "model": {"embed_dim": 32, "n_heads": 4, "n_layers": 2, "ff_dim": 64}},

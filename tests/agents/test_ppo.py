@@ -19,7 +19,8 @@ pytestmark = pytest.mark.slow  # MaskablePPO training runs
 
 def _tiny(env: str, **changes) -> PPOConfig:
     base = dict(env=env, timesteps=128, n_goals=(4, 5), max_goals=8, pool_size=2, eval_pool_size=1, n_steps=64,
-                batch_size=32, n_epochs=1, eval_freq=64, checkpoint_freq=64)  # fmt: skip
+                batch_size=32, n_epochs=1, eval_freq=64, checkpoint_freq=64, n_envs=1, imitation_episodes=4,
+                imitation_epochs=1, dagger_rounds=1)  # fmt: skip
     return PPOConfig(**{**base, **changes})
 
 
