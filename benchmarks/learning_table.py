@@ -3,8 +3,10 @@
     python benchmarks/learning_table.py results/learning [--bounds benchmarks/results/learning_bounds.json]
 
 Reads ``results.csv`` of ``armtable experiments run learning``; with ``--bounds`` (written by
-``--compute-bounds`` the first time) adds each entry's mean gap to the instance's lower bound.
-Prints a Markdown table, entries in suite order, and how often each entry beats ``nn_gm``.
+``--compute-bounds``, which computes the bounds the file does not hold yet) adds each entry's
+mean gap to the instance's lower bound. Prints one Markdown table per instance distribution
+(the ``distribution`` column; the default objects first), entries in suite order, and how often
+each entry beats ``--reference``.
 """
 
 from __future__ import annotations
@@ -29,18 +31,31 @@ def main() -> int:
     args = parser.parse_args()
     rows = list(csv.DictReader((Path(args.run_dir) / "results.csv").open()))
     bounds: dict[str, float] = {}
-    if args.bounds and Path(args.bounds).is_file() and not args.compute_bounds:
+    if args.bounds and Path(args.bounds).is_file():
         bounds = json.loads(Path(args.bounds).read_text())
-    elif args.compute_bounds:
+    if args.compute_bounds:
         from armtable.experiments.suite import load_suite
         from armtable.planners.bound import instance_bound
         from armtable.planners.fileio import write_json
 
         for ref in load_suite("learning").instances:
+            if ref.name in bounds:
+                continue
             bounds[ref.name] = instance_bound(ref.build()).value
             print(f"bound {ref.name}: {bounds[ref.name]:.4f} s", file=sys.stderr)
         if args.bounds:
             write_json(args.bounds, bounds)
+    groups = sorted({r.get("distribution", "") for r in rows})
+    for group in groups:
+        subset = [r for r in rows if r.get("distribution", "") == group]
+        title = f"objects of distribution `{group}`" if group else "the default objects (the paper's kind)"
+        print(f"\n### {len({r['instance'] for r in subset})} held-out {title}\n")
+        _table(subset, args.reference, bounds, args.figure if group == groups[0] else None)
+    return 0
+
+
+def _table(rows: list[dict], reference: str, bounds: dict[str, float], figure: str | None) -> None:
+    """Print the Markdown table of ``rows`` (one distribution); draw ``figure`` if given."""
     by = defaultdict(dict)
     order: list[str] = []
     for r in rows:
@@ -50,10 +65,10 @@ def main() -> int:
         t = float(r["working_time_s"]) if ok else np.inf
         by[r["method"]][r["instance"]] = (t, float(r["calc_time_s"] or "nan"))
     instances = sorted({r["instance"] for r in rows})
-    ref = by.get(args.reference, {})
-    if args.figure:
-        _figure(args.figure, order, by, instances, bounds)
-    print("| entry | solved | mean T (s) | mean calc (s) | mean gap to bound | T below " + args.reference + " |")
+    ref = by.get(reference, {})
+    if figure:
+        _figure(figure, order, by, instances, bounds)
+    print("| entry | solved | mean T (s) | mean calc (s) | mean gap to bound | T below " + reference + " |")
     print("| --- | --- | --- | --- | --- | --- |")
     for m in order:
         cells = by[m]
@@ -66,7 +81,6 @@ def main() -> int:
         gap_s = f"{100 * np.mean(gap):.0f} %" if gap else "-"
         n = len(instances)
         print(f"| {m} | {ok.sum()}/{n} | {mean_t} | {np.nanmean(c):.2f} | {gap_s} | {wins}/{n} |")
-    return 0
 
 
 def _figure(path: str, order: list[str], by: dict, instances: list[str], bounds: dict[str, float]) -> None:
