@@ -168,7 +168,9 @@ def training_generator(config: PPOConfig, pool_seed: int, pool_size: int) -> Any
     from armtable.envs.generator import FixedInstanceGenerator, MixtureGenerator, RandomInstanceGenerator
 
     if config.instances:
-        return FixedInstanceGenerator(_load_instances(config.instances))
+        from armtable.planners.problem.generator import resolve_instances
+
+        return FixedInstanceGenerator(resolve_instances(config.instances))
     if config.distribution == "paper":
         return RandomInstanceGenerator(config.n_goals, pool_size=pool_size, pool_seed=pool_seed)
     quarter = max(1, pool_size // 4)
@@ -177,23 +179,6 @@ def training_generator(config: PPOConfig, pool_seed: int, pool_size: int) -> Any
         parts.append(RandomInstanceGenerator(config.n_goals, face_weights=weights, random_spin=True,
                                              pool_size=quarter, pool_seed=pool_seed + 100 * (k + 1)))  # fmt: skip
     return MixtureGenerator(parts, weights=[2.0, 1.0, 1.0])
-
-
-def _load_instances(specs: tuple[str, ...]) -> list[Any]:
-    """The instances of ``specs`` (files, folders of ``*.json``, or paper object names), in order."""
-    from armtable.planners.problem.generator import resolve_instance
-
-    paths: list[str] = []
-    for spec in specs:
-        folder = Path(spec)
-        if folder.is_dir():
-            found = sorted(str(f) for f in folder.glob("*.json"))
-            if not found:
-                raise InputError(folder, "instances", "folder holds no .json instance files")
-            paths += found
-        else:
-            paths.append(spec)
-    return [resolve_instance(p) for p in paths]
 
 
 def env_kwargs(config: PPOConfig) -> dict[str, Any]:

@@ -116,22 +116,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if summary["interrupted"] else 0
 
 
-def _instances(specs: list[str]) -> list:
-    from armtable.planners.problem.generator import resolve_instance
-
-    paths: list[str] = []
-    for spec in specs:
-        p = Path(spec)
-        if p.is_dir():
-            found = sorted(str(f) for f in p.glob("*.json"))
-            if not found:
-                raise InputError(p, "--instances", "folder holds no .json instance files")
-            paths += found
-        else:
-            paths.append(spec)
-    return [resolve_instance(p) for p in paths]
-
-
 def _planners(specs: list[str], trust_checkpoint: bool = False) -> list:
     from armtable.agents.policies import resolve_planner
 
@@ -149,13 +133,14 @@ def _planners(specs: list[str], trust_checkpoint: bool = False) -> list:
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from armtable.agents.evaluate import evaluate
     from armtable.planners.methods.paper import METHODS
+    from armtable.planners.problem.generator import resolve_instances
 
     bad = [p for p in args.placement if p not in METHODS]
     if bad:
         raise InputError("<command line>", "--placement", f"unknown method {bad[0]!r}; known: {list(METHODS)}")
     check_output_file(args.out, "--out")
     planners = _planners(args.agents, args.trust_checkpoint)
-    instances = _instances(args.instances)
+    instances = resolve_instances(args.instances, "--instances")
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
                     samples=args.samples, seed=args.seed, improve=args.improve, check_collisions=not args.no_collision,
                     bound=not args.no_bound)  # fmt: skip

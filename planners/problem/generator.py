@@ -34,6 +34,7 @@ from armtable.planners.cell.collision import configurations_collide
 from armtable.planners.cell.kinematics import inverse_kinematics
 from armtable.planners.cell.model import HOME_TCP_POSITION, TOOL_DOWN, Cell, default_cell
 from armtable.planners.cell.transforms import invert_transform, rot_z, transform
+from armtable.planners.fileio import InputError
 from armtable.planners.problem.candidates import goal_candidates, table_angles
 from armtable.planners.problem.instance import FACES, MAX_GOALS, Goal, Instance, load_instance
 
@@ -53,6 +54,7 @@ __all__ = [
     "parse_face_weights",
     "random_instance",
     "resolve_instance",
+    "resolve_instances",
 ]
 
 #: Largest seed the commands and suites take (numpy takes more; LKH takes 32-bit seeds).
@@ -374,3 +376,22 @@ def resolve_instance(arg: str | os.PathLike[str]) -> Instance:
     if not path.exists() and str(arg) in PAPER_OBJECTS:
         return paper_instance(str(arg))
     return load_instance(path)
+
+
+def resolve_instances(specs: Sequence[str], field: str = "instances") -> list[Instance]:
+    """The instances of ``specs``, in order: each a file, a folder of ``*.json`` files (sorted) or a paper name.
+
+    A folder without ``.json`` files is an :class:`~armtable.planners.fileio.InputError` naming
+    it and ``field`` (e.g. ``--instances``).
+    """
+    paths: list[str] = []
+    for spec in specs:
+        folder = Path(spec)
+        if folder.is_dir():
+            found = sorted(str(f) for f in folder.glob("*.json"))
+            if not found:
+                raise InputError(folder, field, "folder holds no .json instance files")
+            paths += found
+        else:
+            paths.append(str(spec))
+    return [resolve_instance(p) for p in paths]
