@@ -35,8 +35,10 @@ ratios, not seconds):
   the cheapest-move matrix (``matrix_tour_order``: no torch needed). Computing the order is not
   counted in the 30 s. ``--quick``: obj1 and obj3, 10 s against 20 s. With the matrix orders
   (``results/warm_start_matrix_lkh.json``, 2 shared cores) the ratio is 0.98 to 1.02: from an order
-  14-18 % above the final T, 30 s of local search match 60 s of joint's own starts; a better
-  order (an agent's) is where a warm start should win.
+  14-18 % above the final T, 30 s of local search match 60 s of joint's own starts. With the
+  shipped PPO agent's orders (best of 16 episodes, ``results/warm_start_ppo.json``) the ratios
+  are 1.00, 1.00, 0.99, 1.01, 1.02, 1.01 (obj1..obj6; mean T 3.492 warm in 30 s against 3.494 s
+  cold in 60 s): met on four objects, 0.3 % and 0.9 % short on obj1 and obj3.
 
 Results are also written as JSON (atomically), so that a later change can be compared with this
 one.
