@@ -11,15 +11,16 @@ pool only. ``max_goals`` fixes the padded observation size.
 :class:`armtable.agents.goal_attention.GoalAttentionPolicy`: one shared head scores every goal,
 so one policy serves any N up to ``max_goals``. It starts from behaviour cloning of the
 ``greedy_move`` teacher (:mod:`armtable.agents.imitation`: ``imitation_episodes`` teacher
-episodes, ``imitation_epochs`` epochs), evaluated on the validation pool before PPO begins:
-``best_model.zip`` is the best of the cloned policy and every PPO evaluation. ``policy="mlp"``
+episodes, ``imitation_epochs`` epochs) and ``dagger_rounds`` of DAgger, evaluated on the
+validation pool before PPO begins: ``best_model.zip`` is the best of the cloned policy and every
+PPO evaluation. It plays GoalOrdering-v1 with ``check_quickest`` (:func:`env_kwargs`). ``policy="mlp"``
 is SB3's ``MultiInputPolicy`` over the padded observation (TableAngle's only choice today).
 
 A run directory holds ``config.json``, ``checkpoints/ppo_<steps>_steps.zip`` (every
 ``checkpoint_freq`` steps), ``best_model.zip`` (the best mean validation return: what
 evaluation loads), ``final.zip``, ``summary.json`` (with the validation pool's T of the teacher
-and of the cloned policy), ``learning_curve.json`` (the validation pool's mean return and T against steps: the
-learning curve), the persisted collision verdicts of the pool objects under ``verdicts/``
+and of the cloned policy), ``learning_curve.json`` (the validation pool's mean return and T
+against steps: the learning curve), the persisted collision verdicts of the pool objects under ``verdicts/``
 (unless ``verdict_cache`` names another folder) and TensorBoard logs under ``tb/``. ``resume``
 continues from any of these zips, counting its steps. Ctrl-C stops after saving
 ``interrupted.zip``. Every zip is written atomically (:func:`save_model`), so a kill at any
