@@ -60,6 +60,6 @@ def plan_runs(suite: Suite) -> list[RunSpec]:
         for method in suite.methods:
             settings = method.settings()
             for seed in suite.seeds:
-                run_id = make_run_id(instance, settings, seed)
+                run_id = make_run_id(instance, method.key(), seed)
                 runs.append(RunSpec(run_id, instance, method.label, settings, seed))
     return runs

@@ -118,12 +118,23 @@ class MethodSpec:
     method: str | None = None
     options: dict[str, Any] = field(default_factory=dict)
     agent: str | None = None
+    agent_sha256: str | None = None
 
     def settings(self) -> dict[str, Any]:
         """The run settings written to results.csv: ``{"method": ..., <options>}`` or ``{"agent": ..., <options>}``."""
         if self.agent is not None:
             return {"agent": self.agent, **self.options}
         return {"method": self.method, **self.options}
+
+    def key(self) -> dict[str, Any]:
+        """What identifies the entry in a run id: its settings and, for a checkpoint, the weights' digest.
+
+        A checkpoint retrained in place gets new run ids, so a resumed suite folder reruns its
+        runs instead of keeping those of the old weights.
+        """
+        if self.agent_sha256 is None:
+            return self.settings()
+        return {**self.settings(), "agent_sha256": self.agent_sha256}
 
 
 @dataclass(frozen=True)
@@ -280,7 +291,20 @@ def _parse_agent(a: Fields) -> MethodSpec:
             raise a.error("improve", f"must be {' or '.join(IMPROVEMENTS)}, got {options['improve']!r}")
         if placement == AGENT_PLACEMENT:
             raise a.error("improve", f"{planner.name} places the goals itself: its order cannot be improved")
-    return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options)
+    return MethodSpec(label=a.string("label", Path(spec).stem), agent=spec, options=options,
+                      agent_sha256=_weights_digest(planner))  # fmt: skip
+
+
+def _weights_digest(planner: Any) -> str | None:
+    """The SHA-256 (16 hex digits) of the file an agent's weights were read from; None for a baseline."""
+    path = getattr(planner, "path", None)
+    if path is None:
+        return None
+    from armtable.agents.policy_file import policy_path
+
+    path = Path(path)
+    read = policy_path(path) if path.suffix == ".zip" and policy_path(path).is_file() else path
+    return hashlib.sha256(read.read_bytes()).hexdigest()[:16]
 
 
 def _parse_method(item: Any, source: str, where: str, time_limit: float) -> MethodSpec:

@@ -167,3 +167,19 @@ def test_random_instances_may_have_uneven_faces_and_their_run_ids_say_so(tmp_pat
     assert set(faces) == {"top", "-x"} and faces.count("-x") > faces.count("top")
     with pytest.raises(InputError, match=r"instances\[0\]\.random\.face_weights: unknown face 'up'"):
         _load(tmp_path, base % ', face_weights: "up=1"')
+
+
+def test_a_checkpoint_retrained_in_place_gets_new_run_ids(tmp_path):
+    """A suite folder resumed after the weights changed must rerun the agent's runs, not keep the old ones."""
+    import shutil
+
+    from armtable.agents.policies import REPOSITORY_ROOT
+
+    shipped = REPOSITORY_ROOT / "agents" / "checkpoints"
+    text = f"name: s\ninstances: [obj1]\nmethods:\n  - {{agent: {tmp_path / 'ckpt.pt'}, label: p}}\n"
+    text += "  - {agent: nearest_neighbour}\n"
+    shutil.copy(shipped / "pointer_attention.pt", tmp_path / "ckpt.pt")
+    before = [r.run_id for r in plan_runs(_load(tmp_path, text))]
+    shutil.copy(shipped / "pointer_matrix.pt", tmp_path / "ckpt.pt")  # other weights, same path and settings
+    after = [r.run_id for r in plan_runs(_load(tmp_path, text))]
+    assert before[0] != after[0] and before[1] == after[1]  # the baseline has no weights: its id stays
