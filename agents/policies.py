@@ -36,6 +36,7 @@ from armtable.agents.batch import collate
 from armtable.agents.features import instance_tensors
 from armtable.agents.planner import DECODES, Plan, Planner, check_decode
 from armtable.planners.fileio import InputError
+from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.instance import Instance
 
 __all__ = [
@@ -44,18 +45,19 @@ __all__ = [
     "PPOOrderingAgent",
     "PPOTableAngleAgent",
     "PointerAgent",
-    "gm_working_times",
     "load_agent",
+    "placed_working_times",
     "resolve_planner",
 ]
 
 class PointerAgent(Planner):
     """The attention model of a ``.pt`` checkpoint (:func:`armtable.agents.reinforce.load_attention`).
 
-    ``select``: how ``sample`` decoding picks its one order among the samples: ``"gm"`` (the
-    default) by the working time T of GM's placement of each (the env's true cost, one search
-    graph for all samples), ``"matrix"`` by the tour length on the cheapest-move matrix the
-    model was trained on (the 0.3 behaviour: cheaper, blind to collisions and to the table).
+    ``select``: how ``sample`` decoding picks its one order among the samples: by the working
+    time T of each sample's placement by a planner method (``"gm"``, the default: the env's true
+    cost, one search graph for all samples; or any of Table II, e.g. ``"rs_dm1"``, slower), or
+    ``"matrix"``: by the tour length on the cheapest-move matrix the model was trained on (the
+    0.3 behaviour: cheapest, blind to collisions and to the table).
     """
 
     name = "pointer"
@@ -84,29 +86,29 @@ class PointerAgent(Planner):
             out = self.model.decode(collate([tensors] * samples), greedy=False, generator=generator)
         orders = [[int(g) for g in o[o >= 0]] for o in out.orders]
         stats: dict[str, Any] = {}
-        if decode == "sample" and self.select == "gm":
-            placed = gm_working_times(instance, orders)
+        if decode == "sample" and self.select != "matrix":
+            placed = placed_working_times(instance, orders, self.select)
             best = int(np.argmin(placed))
-            stats["gm_working_time_s"] = float(placed[best])
+            stats[f"{self.select}_working_time_s"] = float(placed[best])
         else:
             best = int(torch.argmin(out.cost))
         stats["matrix_tour_s"] = float(out.cost[best])
         return Plan(orders[best], stats=stats)
 
 
-#: How sampled decoding chooses among its samples (:class:`PointerAgent`).
-SELECTIONS = ("gm", "matrix")
+#: How sampled decoding chooses among its samples (:class:`PointerAgent`): a planner method's T, or the matrix.
+SELECTIONS = ("matrix", *METHODS)
 
 
-def gm_working_times(instance: Instance, orders: list[list[int]]) -> np.ndarray:
-    """``(len(orders),)``: the working time T (s) of GM's placement of each order (inf: no placement).
+def placed_working_times(instance: Instance, orders: list[list[int]], method: str = "gm") -> np.ndarray:
+    """``(len(orders),)``: the working time T (s) of ``method``'s placement of each order (inf: no placement).
 
     One :class:`~armtable.planners.methods.paper.Solver` (one search graph, its collision
-    verdicts shared) for all the orders.
+    verdicts shared) for all the orders; ``method`` is a method of Table II.
     """
     from armtable.planners.methods.paper import Solver, SolverOptions
 
-    solver = Solver(instance, SolverOptions(method="gm"))
+    solver = Solver(instance, SolverOptions(method=method))
     results = [solver.solve_order(order) for order in orders]
     return np.array([r.working_time if r.path is not None else np.inf for r in results])
 
@@ -247,24 +249,28 @@ def _ppo_agent(path: Path, trust_checkpoint: bool = False) -> _PPOAgent:
 REPOSITORY_ROOT = Path(__file__).resolve().parent.parent
 
 
-def resolve_planner(spec: str, *, trust_checkpoint: bool = False) -> Planner:
+def resolve_planner(spec: str, *, trust_checkpoint: bool = False, select: str | None = None) -> Planner:
     """A baseline by name (:data:`BASELINES`) or the agent of a checkpoint / run directory.
 
     ``trust_checkpoint``: see :func:`load_agent`. A relative path that does not exist from the
     working directory is looked up from the repository root too, so suites name shipped
     checkpoints as ``agents/checkpoints/...``. ``ValueError`` naming the spec if it is neither.
+    ``select``: the pointer model's choice among samples (:data:`SELECTIONS`; default ``"gm"``),
+    for a pointer checkpoint only.
     """
     if spec in BASELINES:
+        if select is not None:
+            raise ValueError(f"{spec}: select is for the pointer model (a .pt checkpoint), not a baseline")
         return BASELINES[spec]()
     path = Path(spec)
     if not path.exists() and not path.is_absolute() and (REPOSITORY_ROOT / path).exists():
         path = REPOSITORY_ROOT / path
     if not path.exists():
         raise ValueError(f"{spec}: no such checkpoint file or run directory, nor a baseline ({', '.join(BASELINES)})")
-    return load_agent(path, trust_checkpoint=trust_checkpoint)
+    return load_agent(path, trust_checkpoint=trust_checkpoint, select=select)
 
 
-def load_agent(path: str | Path, *, trust_checkpoint: bool = False) -> Planner:
+def load_agent(path: str | Path, *, trust_checkpoint: bool = False, select: str | None = None) -> Planner:
     """The agent of a run directory (its ``best.pt`` or ``best_model.zip``) or of a checkpoint file.
 
     Files are read without running code from them: a ``.pt`` weights-only, a ``.zip`` through the
@@ -278,15 +284,18 @@ def load_agent(path: str | Path, *, trust_checkpoint: bool = False) -> Planner:
     if path.is_dir():
         for name in ("best.pt", "best_model.zip", "final.pt", "final.zip"):
             if (path / name).is_file():
-                return load_agent(path / name, trust_checkpoint=trust_checkpoint)
+                return load_agent(path / name, trust_checkpoint=trust_checkpoint, select=select)
         config = path / "config.json"
         hint = f" (config.json: algo {json.loads(config.read_text()).get('algo')})" if config.is_file() else ""
         raise ValueError(f"{path}: no best.pt, best_model.zip, final.pt or final.zip in this run directory{hint}")
     if not path.is_file():
         raise ValueError(f"{path}: no such checkpoint file or run directory")
     if path.name.endswith(".policy.pt") or path.suffix == ".zip":
+        if select is not None:
+            raise ValueError(f"{path}: select is for the pointer model (a .pt checkpoint); a PPO agent keeps its "
+                             "quickest episode")  # fmt: skip
         return _ppo_agent(path, trust_checkpoint)
     if path.suffix == ".pt":
-        return PointerAgent(path, trust_checkpoint=trust_checkpoint)
+        return PointerAgent(path, trust_checkpoint=trust_checkpoint, select=select or "gm")
     raise ValueError(f"{path}: unknown checkpoint type (expected .pt for the pointer model, .zip or .policy.pt for "
                      "MaskablePPO)")  # fmt: skip

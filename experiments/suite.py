@@ -27,7 +27,8 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         decode: sample             #   method of Table II; default gm, "agent" (its own path) for a
         samples: 16                #   TableAngle agent and greedy_move), decode (greedy or sample),
         improve: 2opt              #   samples (default 16), improve (2opt: 2-opt on the cheapest-move
-                                   #   matrix before placement; not with placement "agent")
+        select: rs_dm1             #   matrix before placement; not with placement "agent"), select
+                                   #   (the pointer's choice among samples: matrix or a Table II method's T)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
 option field whose value differs from its default (:func:`armtable.planners.methods.registry.method_fields`).
@@ -56,7 +57,7 @@ BUILTIN_SUITES = Path(__file__).with_name("suites")
 _DEFAULT_TIME_LIMIT = 1200.0
 _TOP = ("name", "description", "time_limit", "seeds", "instances", "methods")
 _MINIMUM = {"max_orders": 1}
-_AGENT = ("agent", "label", "placement", "decode", "samples", "improve")
+_AGENT = ("agent", "label", "placement", "decode", "samples", "improve", "select")
 _RANDOM = ("goals", "seeds", "random_spin", "face_weights")
 
 
@@ -267,11 +268,18 @@ def _parse_agent(a: Fields) -> MethodSpec:
     from armtable.agents.policies import DECODES, resolve_planner
 
     spec = a.string("agent")
-    try:
-        planner = resolve_planner(spec)
-    except ValueError as exc:
-        raise a.error("agent", str(exc)) from None
     options: dict[str, Any] = {}
+    select = None
+    if "select" in a.data:
+        from armtable.agents.policies import SELECTIONS
+
+        select = options["select"] = a.string("select")
+        if select not in SELECTIONS:
+            raise a.error("select", f"must be one of {', '.join(SELECTIONS)}, got {select!r}")
+    try:
+        planner = resolve_planner(spec, select=select)
+    except ValueError as exc:
+        raise a.error("select" if select is not None and "select is for" in str(exc) else "agent", str(exc)) from None
     placement = resolve_placement(planner, None)
     if "placement" in a.data:
         options["placement"] = a.string("placement")

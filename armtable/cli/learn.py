@@ -14,6 +14,9 @@ from armtable.planners.fileio import InputError, check_output_dir, check_output_
 
 __all__ = ["register"]
 
+#: The Table II methods (``--select``); the same as ``armtable.planners.methods.paper.METHODS``, without importing it.
+_METHOD_NAMES = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2")
+
 
 def _setting(source: str, key: str, value: Any, default: Any) -> Any:
     """``value`` of a ``--config`` setting, checked against the type of its default."""
@@ -116,13 +119,17 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if summary["interrupted"] else 0
 
 
-def _planners(specs: list[str], trust_checkpoint: bool = False) -> list:
-    from armtable.agents.policies import resolve_planner
+def _planners(specs: list[str], trust_checkpoint: bool = False, select: str | None = None) -> list:
+    """The planners of ``specs``; ``select`` sets the pointer agents' choice among samples (others keep theirs)."""
+    from armtable.agents.policies import PointerAgent, resolve_planner
 
     out = []
     for spec in specs:
         try:
-            out.append(resolve_planner(spec, trust_checkpoint=trust_checkpoint))
+            planner = resolve_planner(spec, trust_checkpoint=trust_checkpoint)
+            if select is not None and isinstance(planner, PointerAgent):
+                planner.select = select
+            out.append(planner)
         except InputError:  # a damaged or foreign checkpoint file: it names the file and the field
             raise
         except ValueError as exc:
@@ -139,7 +146,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if bad:
         raise InputError("<command line>", "--placement", f"unknown method {bad[0]!r}; known: {list(METHODS)}")
     check_output_file(args.out, "--out")
-    planners = _planners(args.agents, args.trust_checkpoint)
+    planners = _planners(args.agents, args.trust_checkpoint, args.select)
     instances = resolve_instances(args.instances, "--instances")
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
                     samples=args.samples, seed=args.seed, improve=args.improve, check_collisions=not args.no_collision,
@@ -213,6 +220,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="agents' decoding: greedy, and/or the best of --samples samples")
     e.add_argument("--samples", type=integer(1, 10_000), default=16,
                    help="samples per instance for --decode sample (default 16)")
+    e.add_argument("--select", choices=["matrix", *_METHOD_NAMES],
+                   help="how the pointer's --decode sample picks its order: the T of this method's placement of"
+                   " each sample (default gm) or matrix (its tour on the cheapest-move matrix)")
     e.add_argument("--placement", nargs="+", default=["gm"],
                    help="planner methods that place an agent's order (default gm; e.g. gm dm rs_dm1); an agent that"
                    " places the goals itself has a row of its own path (placement agent), and greedy_move's order"

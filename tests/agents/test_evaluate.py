@@ -165,3 +165,30 @@ def test_a_table_angle_agent_without_a_first_move_is_no_cycle_not_a_crash(tmp_pa
         solve_with(agent, instance)
     (row,) = evaluate([agent], [instance], tmp_path / "r.csv", bound=False, progress=lambda msg: None)
     assert not row.feasible and row.error.startswith("ppo_angle: no complete cycle")
+
+
+def test_the_pointer_picks_its_sample_by_the_placed_time_never_worse_than_by_the_matrix(small_instances):
+    """The same samples (same seed): the one kept by GM's T is at most the T of the one the matrix picks."""
+    from armtable.agents.policies import PointerAgent, placed_working_times
+
+    path = "agents/checkpoints/pointer_attention.pt"
+    by_gm, by_matrix = PointerAgent(path, select="gm"), PointerAgent(path, select="matrix")
+    for instance in small_instances[:2]:
+        kept = by_gm.plan(instance, decode="sample", samples=6, seed=3)
+        other = by_matrix.plan(instance, decode="sample", samples=6, seed=3)
+        assert kept.stats["gm_working_time_s"] == pytest.approx(placed_working_times(instance, [kept.order])[0])
+        assert kept.stats["gm_working_time_s"] <= placed_working_times(instance, [other.order])[0] + 1e-9
+
+
+def test_select_is_for_the_pointer_only_and_the_cli_knows_every_method():
+    from armtable.agents.policies import SELECTIONS, resolve_planner
+    from armtable.cli.learn import _METHOD_NAMES
+    from armtable.planners.methods.paper import METHODS
+
+    assert _METHOD_NAMES == tuple(METHODS) and SELECTIONS == ("matrix", *METHODS)
+    with pytest.raises(ValueError, match="select is for the pointer model"):
+        resolve_planner("greedy_move", select="gm")
+    with pytest.raises(ValueError, match="select is for the pointer model"):
+        resolve_planner("agents/checkpoints/ppo_goal_ordering.zip", select="gm")
+    with pytest.raises(ValueError, match="select must be one of"):
+        resolve_planner("agents/checkpoints/pointer_attention.pt", select="best")

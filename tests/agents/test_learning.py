@@ -16,7 +16,7 @@ import pytest
 
 from armtable.agents.baselines import GreedyMoveOrder
 from armtable.agents.evaluate import solve_with
-from armtable.agents.policies import gm_working_times, load_agent
+from armtable.agents.policies import load_agent, placed_working_times
 from armtable.agents.ppo import PPOConfig, train_ppo
 from armtable.planners.problem.generator import random_instance
 from armtable.planners.problem.instance import save_instance
@@ -57,8 +57,8 @@ def test_a_short_run_beats_random_orders_and_greedy_move(tiny_set, trained):
         solution = solve_with(agent, inst, placement="gm")
         assert verify_solution(inst, solution.to_dict()).valid
         learned.append(solution.working_time)
-        greedy.append(gm_working_times(inst, [GreedyMoveOrder().plan(inst).order])[0])
-        randoms = gm_working_times(inst, [list(rng.permutation(inst.n_goals)) for _ in range(32)])
+        greedy.append(placed_working_times(inst, [GreedyMoveOrder().plan(inst).order])[0])
+        randoms = placed_working_times(inst, [list(rng.permutation(inst.n_goals)) for _ in range(32)])
         random_mean.append(randoms[np.isfinite(randoms)].mean())
     assert np.mean(learned) < np.mean(greedy) < np.mean(random_mean)
 
