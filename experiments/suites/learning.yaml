@@ -35,6 +35,7 @@ methods:
   - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_gm, placement: gm}
   - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_gm, placement: gm, decode: sample, samples: 16}
   - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_rs_dm1, placement: rs_dm1, decode: sample, samples: 16}
+  - {agent: agents/checkpoints/pointer_attention.pt, label: pointer_s16_sel_rs_dm1, placement: rs_dm1, decode: sample, samples: 16, select: rs_dm1}
   - {agent: agents/checkpoints/ppo_goal_ordering.zip, label: ppo_order_gm, placement: gm}
   - {agent: agents/checkpoints/ppo_goal_ordering.zip, label: ppo_order_s16_gm, placement: gm, decode: sample, samples: 16}
   - {agent: agents/checkpoints/ppo_table_angle.zip, label: ppo_angle}
