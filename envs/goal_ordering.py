@@ -15,7 +15,7 @@ from armtable.envs.reward import RewardFn, make_reward
 from armtable.envs.viewer import CellViewer
 from armtable.planners.search import move_cost
 
-__all__ = ["GoalOrderingEnv", "greedy_move_action"]
+__all__ = ["GoalOrderingEnv", "check_best_first", "greedy_move_action"]
 
 
 class GoalOrderingEnv(ArmTableEnv):
@@ -210,23 +210,9 @@ class GoalOrderingEnv(ArmTableEnv):
         self._allowed[:n][st.visited] = False
 
     def _check_quickest(self, todo: np.ndarray, last: bool) -> None:
-        """``check_quickest``: check goals by increasing lower bound until none left could be quicker.
-
-        greedy_move's procedure (:func:`greedy_move_action`): afterwards every goal whose bound is
-        below the quickest collision-free move found has its exact time (or is known blocked).
-        """
+        """``check_quickest``: :func:`check_best_first` of the unvisited goals, into this position's checks."""
         position = self.state.position
-        bound = self.oracle.lower_bound(position)[todo]
-        best = min((t for v, t in self._tried.values() if v >= 0), default=np.inf)
-        for k in np.lexsort((todo, bound)):
-            g = int(todo[k])
-            if not np.isfinite(bound[k]) or bound[k] > best:
-                break
-            if g not in self._tried:
-                v, t = self.oracle.nearest(position, [g], home_check=last)
-                self._tried[g] = (int(v[0]), float(t[0]))
-                if v[0] >= 0:
-                    best = min(best, float(t[0]))
+        check_best_first(self.oracle, position, todo, self.oracle.lower_bound(position)[todo], self._tried, last)
 
     @property
     def move_times(self) -> np.ndarray:
@@ -306,16 +292,33 @@ def greedy_move_action(env: Any) -> int:
         raise ValueError("greedy_move_action: no allowed action (the episode has ended)")
     if base.checks == "eager":
         return int(np.argmin(times))
-    st, exact = base.state, np.full(len(times), np.inf)
-    known = base.move_checked
-    exact[known] = times[known]
-    last = int((~st.visited).sum()) == 1
-    for g in np.lexsort((np.arange(len(times)), times)):  # by bound, ties by index
-        if not np.isfinite(times[g]) or times[g] > exact.min():
-            break
-        if not known[g]:
-            _, t = base.oracle.nearest(st.position, [int(g)], home_check=last)
-            exact[g] = t[0]
-    if not np.isfinite(exact).any():  # every allowed goal is blocked: any of them finds that out
+    allowed = np.flatnonzero(np.isfinite(times))
+    checked = {int(g): (0, float(times[g])) for g in allowed if base.move_checked[g]}  # vertex: only >= 0 matters
+    last = int((~base.state.visited).sum()) == 1
+    check_best_first(base.oracle, base.state.position, allowed, times[allowed], checked, last)
+    free = [(t, g) for g, (v, t) in checked.items() if v >= 0]
+    if not free:  # every allowed goal is blocked: any of them finds that out
         return int(np.argmin(times))
-    return int(np.argmin(exact))
+    return min(free)[1]
+
+
+def check_best_first(oracle: Any, position: tuple[int, int], goals: np.ndarray, bounds: np.ndarray,
+                     checked: dict[int, tuple[int, float]], last: bool) -> None:  # fmt: skip
+    """greedy_move's procedure: check ``goals`` by increasing lower bound until none could be quicker.
+
+    ``bounds[k]`` (s) is the collision-free lower bound of ``goals[k]``; ``checked`` maps a goal
+    to the oracle's ``(vertex, time)`` from ``position`` (vertex -1: blocked) and gains every new
+    check. Goals are taken by bound, ties by goal index, and checked until the next bound is
+    above the quickest collision-free time known (or not finite); ``last``: the move must also
+    return home. Afterwards the quickest collision-free move among ``goals`` is in ``checked``.
+    """
+    best = min((t for v, t in checked.values() if v >= 0), default=np.inf)
+    for k in np.lexsort((goals, bounds)):
+        g = int(goals[k])
+        if not np.isfinite(bounds[k]) or bounds[k] > best:
+            break
+        if g not in checked:
+            v, t = oracle.nearest(position, [g], home_check=last)
+            checked[g] = (int(v[0]), float(t[0]))
+            if v[0] >= 0:
+                best = min(best, float(t[0]))
