@@ -14,9 +14,6 @@ from armtable.planners.fileio import InputError, check_output_dir, check_output_
 
 __all__ = ["register"]
 
-#: The Table II methods (``--select``); the same as ``armtable.planners.methods.paper.METHODS``, without importing it.
-_METHOD_NAMES = ("gm", "dm", "rs_gm1", "rs_dm1", "rs_gm2", "rs_dm2")
-
 
 def _setting(source: str, key: str, value: Any, default: Any) -> Any:
     """``value`` of a ``--config`` setting, checked against the type of its default."""
@@ -189,6 +186,8 @@ _TRUST_HELP = ("unpickle checkpoints that cannot be read weights-only: a Maskabl
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``train``, ``evaluate`` and ``convert-checkpoint`` to ``subparsers`` (each leaf sets ``func``)."""
+    from armtable.planners.methods.paper import METHODS  # already imported by plan's register (its --method help)
+
     t = subparsers.add_parser("train", help="train an agent: MaskablePPO on an env, or the pointer model by REINFORCE")
     t.add_argument("--env", choices=["goal_ordering", "table_angle"], help="the env (default goal_ordering)")
     t.add_argument("--algo", choices=["ppo", "reinforce"], default="ppo",
@@ -220,7 +219,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="agents' decoding: greedy, and/or the best of --samples samples")
     e.add_argument("--samples", type=integer(1, 10_000), default=16,
                    help="samples per instance for --decode sample (default 16)")
-    e.add_argument("--select", choices=["matrix", *_METHOD_NAMES],
+    e.add_argument("--select", choices=["matrix", *METHODS],
                    help="how the pointer's --decode sample picks its order: the T of this method's placement of"
                    " each sample (default gm) or matrix (its tour on the cheapest-move matrix)")
     e.add_argument("--placement", nargs="+", default=["gm"],

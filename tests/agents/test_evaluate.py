@@ -182,10 +182,12 @@ def test_the_pointer_picks_its_sample_by_the_placed_time_never_worse_than_by_the
 
 def test_select_is_for_the_pointer_only_and_the_cli_knows_every_method():
     from armtable.agents.policies import SELECTIONS, resolve_planner
-    from armtable.cli.learn import _METHOD_NAMES
+    from armtable.cli import build_parser
     from armtable.planners.methods.paper import METHODS
 
-    assert _METHOD_NAMES == tuple(METHODS) and SELECTIONS == ("matrix", *METHODS)
+    evaluate = build_parser()._subparsers._group_actions[0].choices["evaluate"]
+    (select,) = [a for a in evaluate._actions if a.dest == "select"]
+    assert tuple(select.choices) == SELECTIONS == ("matrix", *METHODS)
     with pytest.raises(ValueError, match="select is for the pointer model"):
         resolve_planner("greedy_move", select="gm")
     with pytest.raises(ValueError, match="select is for the pointer model"):
