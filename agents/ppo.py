@@ -187,17 +187,19 @@ def env_kwargs(config: PPOConfig) -> dict[str, Any]:
     return {"check_quickest": True} if config.env == "goal_ordering" and config.check_quickest else {}
 
 
-def make_env(config: PPOConfig, pool_seed: int, pool_size: int, *, oracles: Any | None = None,
-             verdict_cache: str | Path | None = None) -> Any:  # fmt: skip
-    """One env of ``config.env`` over a pool of objects (:func:`training_generator`), in a ``Monitor``."""
+def make_env(config: PPOConfig, generator: Any, *, oracles: Any | None = None) -> Any:
+    """One env of ``config.env`` over ``generator``'s objects (:func:`training_generator`), in a ``Monitor``.
+
+    Envs of one run share the generator (its pool is drawn once) and ``oracles`` (an
+    :class:`~armtable.envs.oracle.OraclePool`: each object's candidates and verdicts once).
+    """
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
 
     import armtable.envs  # noqa: F401  (registers the ids)
 
-    generator = training_generator(config, pool_seed, pool_size)
     env = gym.make(ENV_NAMES[config.env], generator=generator, max_goals=config.max_goals, oracles=oracles,
-                   verdict_cache=None if oracles is not None else verdict_cache, **env_kwargs(config))  # fmt: skip
+                   **env_kwargs(config))  # fmt: skip
     return Monitor(env)
 
 
@@ -216,12 +218,12 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     out = Path(out)
     cache = Path(config.verdict_cache) if config.verdict_cache else out / "verdicts"
     oracles = OraclePool(max(64, config.pool_size + config.eval_pool_size), verdict_cache=cache)
-    train_env = DummyVecEnv([lambda: make_env(config, config.pool_seed, config.pool_size, oracles=oracles)
+    train_generator = training_generator(config, config.pool_seed, config.pool_size)
+    train_env = DummyVecEnv([lambda: make_env(config, train_generator, oracles=oracles)
                              for _ in range(config.n_envs)])  # fmt: skip
     train_env.seed(config.seed)
     val_generator = training_generator(config, config.pool_seed + 1, config.eval_pool_size)
-    validation = _Validation(make_env(config, config.pool_seed + 1, config.eval_pool_size, oracles=oracles),
-                             pool_instances(val_generator))  # fmt: skip
+    validation = _Validation(make_env(config, val_generator, oracles=oracles), pool_instances(val_generator))
     tb = _tensorboard(out)
     attention = config.policy_kind == "attention"
     if resume is not None:
@@ -245,7 +247,7 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     if (out / "learning_curve.json").is_file() and resume is not None:
         curve = [p for p in json.loads((out / "learning_curve.json").read_text()) if p["steps"] <= model.num_timesteps]
     if resume is None:
-        summary.update(_teacher_and_clone(config, model, out, validation, progress))
+        summary.update(_teacher_and_clone(config, model, out, validation, train_generator, progress))
         if "validation_return_cloned" in summary:
             curve.append({"steps": 0, "mean_return": summary["validation_return_cloned"],
                           **summary["validation_cloned"]})  # fmt: skip
@@ -272,9 +274,11 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     return summary
 
 
-def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Validation, progress: bool
-                       ) -> dict[str, Any]:  # fmt: skip
+def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Validation, generator: Any,
+                       progress: bool) -> dict[str, Any]:  # fmt: skip
     """The teacher's validation return, and (attention policy) behaviour cloning of it, the clone saved as best.
+
+    The demonstrations are played on ``generator``'s training objects.
 
     Returns the summary entries: ``validation_return_teacher`` (and ``validation_teacher``: mean
     T, finished share); with cloning also ``validation_return_cloned``, ``validation_cloned``,
@@ -291,7 +295,7 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
         print(f"greedy_move on the validation pool: mean return {teacher:.4f}", file=sys.stderr, flush=True)
     if config.policy_kind != "attention" or config.imitation_episodes == 0:
         return entries
-    train = make_env(config, config.pool_seed, config.pool_size, oracles=validation.env.unwrapped.oracles)
+    train = make_env(config, generator, oracles=validation.env.unwrapped.oracles)
     demo = collect_demonstrations(train, greedy_move_action, config.imitation_episodes, seed=config.seed * 100_003,
                                   progress=progress)  # fmt: skip
     stats = pretrain(model.policy, demo, epochs=config.imitation_epochs, lr=config.imitation_lr, seed=config.seed,

@@ -204,10 +204,11 @@ def test_shipped_policy_files_act_as_their_zips(env_name):
 def test_save_model_writes_a_policy_file_that_round_trips(tmp_path, small_instances):
     from sb3_contrib import MaskablePPO
 
-    from armtable.agents.ppo import PPOConfig, make_env
+    from armtable.agents.ppo import PPOConfig, make_env, training_generator
 
     config = PPOConfig(n_goals=(4, 6), max_goals=8, pool_size=1)
-    model = MaskablePPO("MultiInputPolicy", make_env(config, 7100, 1), seed=3, device="cpu", n_steps=64)
+    env = make_env(config, training_generator(config, 7100, 1))
+    model = MaskablePPO("MultiInputPolicy", env, seed=3, device="cpu", n_steps=64)
     zip_path = save_model(model, tmp_path / "run" / "m.zip")
     assert zip_path == tmp_path / "run" / "m.zip" and policy_path(zip_path).is_file()
     state = torch.load(policy_path(zip_path), weights_only=True)
