@@ -3,16 +3,16 @@
 Sizing (CI runs slow tests on 2 cores; this module takes about 2 minutes there, budget 4): the
 50 mixed random objects of :func:`emitted.mixed_objects` with N = 5..15 (faces, spin and free
 spin mixed; free-spin objects dominate the time, DM on a 20-goal one takes half a minute), and
-the 18 emitters of :data:`emitted.EMITTERS` rotated over them: emitter ``j`` plans objects
-``(j + 18 k) mod 50`` for ``k = 0, 1, 2``, so every emitter sees 3 objects and every object is
-planned at least once (54 runs). The methods are capped (:data:`emitted.METHOD_CAPS`: two
+the 19 emitters of :data:`emitted.EMITTERS` rotated over them: emitter ``j`` plans objects
+``(j + 19 k) mod 50`` for ``k = 0, 1, 2``, so every emitter sees 3 objects and every object is
+planned at least once (57 runs). The methods are capped (:data:`emitted.METHOD_CAPS`: two
 orders, one kick, a 60-degree GTSP stopped after 30 solutions); agents rotate their placement
 (GM, DM, RS_DM1) and decoding (greedy, sampled) with the object. Every emitted solution is
 checked by :func:`armtable.planners.verify.verify_solution` (certified collisions) and the first
 of each emitter again through the real ``armtable verify`` on files. An emitter that finds no
 plan (no collision-free path, a dead-end episode, no allowed first move) is infeasible, not a
 failure, but each must emit at least once. ``benchmarks/run.py --sections verify`` runs all
-50 x 18 on larger objects.
+50 x 19 on larger objects.
 """
 
 from __future__ import annotations

@@ -173,11 +173,12 @@ def _solve_options(args: argparse.Namespace) -> object:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from armtable.planners.fileio import write_json
     from armtable.planners.methods import solve
-    from armtable.planners.methods.registry import graph_for
+    from armtable.planners.methods.registry import check_method, graph_for
 
     options = _solve_options(args)
     check_output_file(args.out, "--out")  # before the work: a result that cannot be saved is lost
     instance = resolve_instance(args.instance)
+    check_method(args.method).check(instance)  # one the method cannot take: before the graph is built
     if args.start_order is not None:
         from armtable.planners.solution import read_order
 
@@ -196,7 +197,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 3
-    if not args.no_bound:
+    if not args.no_bound and "lower_bound_s" not in solution.stats:  # the method's own bound (exact's) stands
         from armtable.planners.bound import gap_stats, lower_bound
 
         solution.stats.update(gap_stats(lower_bound(graph, upper=solution.working_time), solution.working_time))

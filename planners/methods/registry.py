@@ -13,6 +13,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from armtable.planners.methods.exact import MAX_GOALS as EXACT_MAX_GOALS
+from armtable.planners.methods.exact import ExactOptions, check_size
 from armtable.planners.methods.gtsp import GtspOptions
 from armtable.planners.methods.joint import JointOptions
 from armtable.planners.methods.paper import METHODS, SolverOptions
@@ -52,6 +54,16 @@ def _run_gtsp(instance: Instance, options: GtspOptions, graph: SearchGraph | Non
     return solve_gtsp(instance, **dataclasses.asdict(options), graph=graph)
 
 
+def _run_exact(instance: Instance, options: ExactOptions, graph: SearchGraph | None, progress: Any) -> Solution:
+    from armtable.planners.methods.exact import ExactSolver
+
+    return ExactSolver(instance, options, graph).solve(progress)
+
+
+def _no_check(instance: Instance) -> None:
+    """Every instance size is fine."""
+
+
 def _gtsp_from_cli(fields: dict[str, Any]) -> dict[str, Any]:
     # The routing search runs until its limit (guided local search never stops by itself).
     if "time_limit" in fields:
@@ -64,7 +76,9 @@ class MethodSpec:
     """One method: ``options`` (a frozen dataclass), ``run``, and a one-line ``summary``.
 
     ``from_cli`` adapts the command line's generic fields (``time_limit``, ``seed``, ...) to the
-    method's own before the options are built; ``takes_method`` says whether the options class
+    method's own before the options are built; ``check`` raises an
+    :class:`~armtable.planners.fileio.InputError` for an instance the method cannot take (run before
+    any work, e.g. before the graph is built); ``takes_method`` says whether the options class
     has a ``method`` field (the Table II methods share :class:`SolverOptions`).
     """
 
@@ -73,6 +87,7 @@ class MethodSpec:
     run: RunFn
     summary: str
     from_cli: Callable[[dict[str, Any]], dict[str, Any]] = field(default=lambda fields: fields)
+    check: Callable[[Instance], None] = _no_check
 
     @property
     def takes_method(self) -> bool:
@@ -87,6 +102,11 @@ REGISTRY: Mapping[str, MethodSpec] = {
     "gtsp": MethodSpec(
         "gtsp", GtspOptions, _run_gtsp,
         f"OR-Tools generalised TSP, at most {GtspOptions.time_limit:g} s of routing search, then DM", _gtsp_from_cli,
+    ),
+    "exact": MethodSpec(
+        "exact", ExactOptions, _run_exact,
+        f"the proven optimum over every order and configuration, straight moves only, N <= {EXACT_MAX_GOALS}",
+        check=check_size,
     ),
 }
 
@@ -144,6 +164,7 @@ def solve(
     search (its build time still counts in ``calc_time``); None builds one.
     """
     spec = check_method(method)
+    spec.check(instance)
     options = make_options(method) if options is None else options
     if not isinstance(options, spec.options):
         raise TypeError(f"{method} takes {spec.options.__name__}, got {type(options).__name__}")

@@ -24,7 +24,7 @@ def _short(method: str):
 
 
 @pytest.mark.parametrize("name", list(PAPER_OBJECTS))
-@pytest.mark.parametrize("method", [m for m in REGISTRY if m != "gtsp"])
+@pytest.mark.parametrize("method", [m for m in REGISTRY if m not in ("gtsp", "exact")])  # exact: N <= 12
 def test_plans_are_free_at_a_tenth_of_a_degree(name, method):
     instance = paper_instance(name)
     sol = solve(instance, method, _short(method))
