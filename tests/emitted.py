@@ -65,13 +65,13 @@ def mixed_objects(count: int = 50, n_range: tuple[int, int] = (5, 75), seed: int
 # ---------------------------------------------------------------------------------------- methods
 #: Caps that keep every method quick (fields of ``make_options``): two orders, one kick, GTSP on a
 #: 60-degree grid stopped after 30 routing solutions (reproducible; the time limits are guards only);
-#: exact stopped after 30 s (its proof may not finish: it then emits its upper start's plan).
+#: exact stopped after 10 s (its proof may not finish: it then emits the best plan it knows).
 METHOD_CAPS: dict[str, dict[str, Any]] = {
     **{m: {"max_orders": 2, "time_limit": 60.0} for m in PAPER_METHODS},
     "joint": {"max_kicks": 1, "start_max_orders": 1, "time_limit": 60.0},
     "robotsp": {},
     "gtsp": {"time_limit": 10.0, "solution_limit": 30, "angle_step_deg": 60.0},
-    "exact": {"time_limit": 30.0},  # free-spin objects: its upper start, unproven
+    "exact": {"time_limit": 10.0},  # free-spin objects: its best plan by then, unproven
 }
 
 

@@ -350,7 +350,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="joint: no start from LKH's tour on the cheapest-move matrix")
     so.add_argument("--collision", choices=["certified", "sampled"],
                     help="what a collision-free move is: certified (every configuration of the move; the default)"
-                    " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip
+                    " or sampled (every 1 degree, the paper's setting; Table II methods, joint and exact)")  # fmt: skip
     so.add_argument("--margin", type=real(0.0, MAX_MARGIN),
                     help="certified: clearance (m) every arm link but the tool keeps")
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")

@@ -240,6 +240,9 @@ class ExactSolver:
             return self._solution(start, None, None, None, 0.0, 0, 0, False, False)
         try:
             upper_sol = self._upper(deadline)
+            if upper_sol is not None and upper_sol.stats["interrupted"]:  # Ctrl-C in the upper start stops it all
+                incumbent = (upper_sol.working_time, list(upper_sol.order), upper_sol.path)
+                raise KeyboardInterrupt
             if upper_sol is not None:
                 incumbent = (upper_sol.working_time, list(upper_sol.order), upper_sol.path)
             say(f"{stamp()} upper start {opts.upper_start}: T = {incumbent[0] if incumbent else np.inf:.4f} s")

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from armtable.planners.search.kernels import min_plus_into
+
 __all__ = ["held_karp_layer", "through_move"]
 
 
@@ -74,23 +76,14 @@ def held_karp_layer(
     return alive
 
 
-@njit(cache=True, fastmath={"nnan", "nsz"})  # no "ninf": inf marks unusable moves
+@njit(cache=True)
 def _relax_pair(table: np.ndarray, masks: np.ndarray, block: np.ndarray, lo_h: int, lo_g: int, h: int, g: int) -> None:
     """``table[S, g] = min(itself, table[S - {g}, h] (min,+) block)`` (vertex blocks), each S of masks with h, g."""
     n_h, n_g = block.shape
     for k in range(masks.shape[0]):
         s = masks[k]
-        if not ((s >> g) & 1 and (s >> h) & 1):
-            continue
-        a = table[s ^ (1 << g), lo_h : lo_h + n_h]
-        out = table[s, lo_g : lo_g + n_g]
-        for i in range(n_h):
-            d = a[i]
-            if d == np.inf:
-                continue
-            row = block[i]
-            for j in range(n_g):
-                out[j] = min(out[j], d + row[j])
+        if (s >> g) & 1 and (s >> h) & 1:
+            min_plus_into(table[s, lo_g : lo_g + n_g], table[s ^ (1 << g), lo_h : lo_h + n_h], block)
 
 
 @njit(cache=True)

@@ -1,6 +1,6 @@
 """Numba kernels of the layered-graph recursion (the hot loop of DM, :mod:`armtable.planners.search`).
 
-Both are a min-plus product of a vector with a ``(V_a, V_b)`` weight matrix, without the
+All are a min-plus product of a vector with a ``(V_a, V_b)`` weight matrix, without the
 ``(V_a, V_b)`` temporaries that NumPy's broadcasting would allocate; ``inf`` marks an unusable
 move. Ties go to the lowest index, as ``np.argmin``.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["min_plus_backward", "min_plus_forward"]
+__all__ = ["min_plus_backward", "min_plus_forward", "min_plus_into"]
 
 
 @njit(cache=True)
@@ -49,3 +49,19 @@ def min_plus_backward(weights: np.ndarray, back: np.ndarray) -> np.ndarray:
                 best = v
         out[i] = best
     return out
+
+
+@njit(cache=True, fastmath={"nnan", "nsz"})  # vectorised min; no "ninf": inf marks an unusable move
+def min_plus_into(out: np.ndarray, dist: np.ndarray, weights: np.ndarray) -> None:
+    """``out[j] = min(out[j], min_i dist[i] + weights[i, j])`` in place, no argmin (the exact method's DP).
+
+    out: ``(V_b,)`` (s); dist: ``(V_a,)`` costs (s); weights: ``(V_a, V_b)`` move times (s).
+    """
+    n_a, n_b = weights.shape
+    for i in range(n_a):
+        d = dist[i]
+        if d == np.inf:
+            continue
+        row = weights[i]
+        for j in range(n_b):
+            out[j] = min(out[j], d + row[j])
