@@ -117,7 +117,9 @@ class _TimeUpError(Exception):
 class ExactSolver:
     """The method of the module docstring for one instance."""
 
-    def __init__(self, instance: Instance, options: ExactOptions | None = None, graph: SearchGraph | None = None):
+    def __init__(
+        self, instance: Instance, options: ExactOptions | None = None, graph: SearchGraph | None = None
+    ) -> None:
         """``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` with the
         options' spin step and collision mode (None: built here). InputError above the size limits."""
         check_size(instance)
@@ -136,6 +138,9 @@ class ExactSolver:
             reason = (f"--method exact needs {need / 2**30:.1f} GiB for N = {n} and {n_vertices} configurations "
                       f"(limit {MAX_MEMORY / 2**30:.0f} GiB); fewer goals or a coarser spin step")  # fmt: skip
             raise InputError(instance.name, "goals", reason)
+        sets = np.arange(1 << n, dtype=np.int64)
+        sizes = np.array([bin(int(s)).count("1") for s in sets])
+        self._masks = [sets[sizes == k] for k in range(n + 1)]  # the visited sets of each size
 
     # ------------------------------------------------------------------ the pieces
     def _weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -226,9 +231,6 @@ class ExactSolver:
         def stamp() -> str:
             return f"[{time.perf_counter() - start:7.1f} s] exact"
 
-        sets = np.arange(1 << n, dtype=np.int64)
-        sizes = np.array([bin(int(s)).count("1") for s in sets])
-        self._masks = [sets[sizes == k] for k in range(n + 1)]
         goal_of = np.repeat(np.arange(n), np.diff(off))
         upper_sol: Solution | None = None
         incumbent: tuple[float, list[int], np.ndarray] | None = None  # (T, order, path) of the best plan known
