@@ -338,8 +338,8 @@ class ExactSolver:
         if proven:
             extra.update(optimal=True, proven=True, orders_covered=math.factorial(n))
             lower = t
-        extra.update(lower_bound_s=lower, gap_to_lower_bound=t / lower - 1.0 if lower > 0 else float("inf"),
-                     bound_method="exact_held_karp")  # fmt: skip
+        if lower > 0:  # a round finished (or the proof): the solver's own bound; else solve adds the Held-Karp one
+            extra.update(lower_bound_s=lower, gap_to_lower_bound=t / lower - 1.0, bound_method="exact_held_karp")
         stats = common.to_dict(**extra)
         return Solution(instance=inst, method="exact", order=order, path=path, working_time=t, calc_time=calc_time,
                         settings=settings, stats=stats)  # fmt: skip

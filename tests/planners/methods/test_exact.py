@@ -101,3 +101,23 @@ def test_cli_exact_writes_a_verified_optimum_with_its_own_bound(tmp_path, capsys
     assert data["stats"]["optimal"] and data["stats"]["bound_method"] == "exact_held_karp"
     assert data["stats"]["lower_bound_s"] == data["working_time_s"]
     assert main(["verify", str(path), str(out)]) == 0
+
+
+def test_ctrl_c_keeps_the_best_plan_known_unproven(monkeypatch):
+    import armtable.planners.methods.exact as exact_module
+
+    instance = random_instance(4, np.random.default_rng(2), name="four")
+    real, calls = exact_module.held_karp_layer, []
+
+    def interrupted(*args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(exact_module, "held_karp_layer", interrupted)
+    sol = ExactSolver(instance, ExactOptions()).solve()
+    assert sol.stats["interrupted"] and not sol.stats["proven"] and not sol.stats["optimal"]
+    assert sol.feasible and sol.working_time == sol.stats["upper_start_s"]
+    assert verify_solution(instance, sol.to_dict()).valid
+    assert "lower_bound_s" not in sol.stats  # no round finished: no bound of its own
