@@ -15,7 +15,8 @@ change calc times, never a T); ``joint`` and ``gtsp`` (time-limited) get a fresh
 
 Every run is stored in ``--out`` as soon as it ends (rewritten atomically), and a rerun skips
 what is there, so the benchmark can be stopped and resumed. The gap of a method on an object is
-``T / T_exact - 1``; objects whose exact run did not finish its proof are left out of the gaps.
+``T / T_exact - 1``; objects whose exact run did not finish its proof, or where some method has
+not run yet (a run cut short), are left out of the table.
 Methods that use via points (the Table II pipelines, robotsp, gtsp, joint) can in principle be
 below exact's optimum, which is over straight moves only: such a gap is negative and counted.
 """
@@ -119,22 +120,25 @@ def main() -> int:
 
 
 def gaps(runs: dict[str, dict[str, Any]]) -> dict[str, list[float]]:
-    """Per method, its gap ``T / T_exact - 1`` on every object whose exact run is proven."""
+    """Per method, its gap ``T / T_exact - 1`` on every :func:`complete` object."""
     out: dict[str, list[float]] = {m: [] for m in METHODS}
-    for row in runs.values():
-        exact = row.get("exact", {})
-        if not exact.get("proven") or not np.isfinite(exact.get("T", np.inf)):
-            continue
+    for row in complete(runs).values():
         for m in METHODS:
-            if m in row:
-                out[m].append(row[m]["T"] / exact["T"] - 1.0)
+            out[m].append(row[m]["T"] / row["exact"]["T"] - 1.0)
     return out
+
+
+def complete(runs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The objects with every method run and exact's proof finished (the table's objects)."""
+    return {name: row for name, row in runs.items()
+            if row.get("exact", {}).get("proven") and np.isfinite(row["exact"]["T"]) and all(m in row for m in METHODS)}
+
 
 
 def write_tables(runs: dict[str, dict[str, Any]], folder: Path) -> None:
     """``table.md`` (per method: objects, mean / max gap, how many optimal), ``runs.csv``, ``optimality.json``."""
     per = gaps(runs)
-    proven = [r for r in runs.values() if r.get("exact", {}).get("proven")]
+    proven = list(complete(runs).values())
     lines = [
         f"Gap to the proven optimum (`--method exact`, straight moves) on {len(proven)} random objects "
         f"(N = {min((r['n_goals'] for r in proven), default=0)}..{max((r['n_goals'] for r in proven), default=0)}); "
@@ -165,6 +169,9 @@ def write_tables(runs: dict[str, dict[str, Any]], folder: Path) -> None:
     unproven = [name for name, r in runs.items() if "exact" in r and not r["exact"].get("proven")]
     if unproven:
         lines.append(f"Left out (exact stopped before its proof): {', '.join(unproven)}.")
+    partial = [name for name, r in runs.items() if name not in complete(runs) and name not in unproven]
+    if partial:
+        lines.append(f"Left out (not every method run): {', '.join(partial)}.")
     folder.mkdir(parents=True, exist_ok=True)
     write_atomic(folder / "table.md", "\n".join(lines) + "\n")
     buf = io.StringIO()
