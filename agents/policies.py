@@ -192,7 +192,11 @@ class PPOOrderingAgent(_PPOAgent):
 
 
 class PPOTableAngleAgent(_PPOAgent):
-    """MaskablePPO on ``TableAngle-v0``: the paper's first order, table angles and IK branches by the policy."""
+    """MaskablePPO on ``TableAngle``: the paper's first order, table angles and IK branches by the policy.
+
+    The agent plays the env with exact masks (v0's eager checks: no slot turns out blocked), and
+    the settings the policy was trained with (its ``env_kwargs``).
+    """
 
     name = "ppo_angle"
     places = True
@@ -207,8 +211,9 @@ class PPOTableAngleAgent(_PPOAgent):
         branches, rest = divmod(int(self.model.action_space.n), n_angles)
         if rest:
             raise ValueError(f"{self.path}: {self.model.action_space.n} actions do not fit {n_angles} table angles")
+        settings = dict(getattr(getattr(self.model, "policy", None), "env_kwargs", {}))  # as it was trained
         return TableAngleEnv(generator=FixedInstanceGenerator([instance]), max_goals=self.max_goals,
-                             max_branches=branches)  # fmt: skip
+                             max_branches=branches, **settings)  # fmt: skip
 
 
 def _ppo_agent(path: Path, trust_checkpoint: bool = False) -> _PPOAgent:

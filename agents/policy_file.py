@@ -41,6 +41,7 @@ from gymnasium import spaces
 from sb3_contrib.common.maskable.policies import MaskableMultiInputActorCriticPolicy
 
 from armtable.agents.goal_attention import GoalAttentionPolicy
+from armtable.agents.slot_scoring import SlotScoringPolicy
 from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, short_repr, write_atomic
 
 __all__ = [
@@ -62,6 +63,7 @@ POLICY_SUFFIX = ".policy.pt"
 POLICY_CLASSES: dict[str, type] = {
     "MultiInputPolicy": MaskableMultiInputActorCriticPolicy,
     "GoalAttentionPolicy": GoalAttentionPolicy,
+    "SlotScoringPolicy": SlotScoringPolicy,
 }
 #: Box dtypes a space description may name.
 _DTYPES = ("float16", "float32", "float64", "int8", "int16", "int32", "int64", "uint8", "bool")

@@ -13,8 +13,12 @@ so one policy serves any N up to ``max_goals``. It starts from behaviour cloning
 ``greedy_move`` teacher (:mod:`armtable.agents.imitation`: ``imitation_episodes`` teacher
 episodes, ``imitation_epochs`` epochs) and ``dagger_rounds`` of DAgger, evaluated on the
 validation pool before PPO begins: ``best_model.zip`` is the best of the cloned policy and every
-PPO evaluation. It plays GoalOrdering-v1 with ``check_quickest`` (:func:`env_kwargs`). ``policy="mlp"``
-is SB3's ``MultiInputPolicy`` over the padded observation (TableAngle's only choice today).
+PPO evaluation. It plays GoalOrdering-v1 with ``check_quickest`` (:func:`env_kwargs`).
+``policy="slots"`` (TableAngle only, the default there) is
+:class:`armtable.agents.slot_scoring.SlotScoringPolicy`: one shared head scores every (table
+angle, branch) slot; its teacher is DM's placement of the episode's order
+(:func:`armtable.envs.table_angle.dm_action`). ``policy="mlp"`` is SB3's ``MultiInputPolicy``
+over the padded observation.
 
 A run directory holds ``config.json``, ``checkpoints/ppo_<steps>_steps.zip`` (every
 ``checkpoint_freq`` steps), ``best_model.zip`` (the best mean validation return: what
@@ -54,6 +58,12 @@ __all__ = ["DISTRIBUTIONS", "ENV_NAMES", "PPOConfig", "env_kwargs", "load_model"
 #: ``--env`` names of ``armtable train`` and their Gymnasium ids.
 ENV_NAMES: dict[str, str] = {"goal_ordering": "armtable/GoalOrdering-v1", "table_angle": "armtable/TableAngle-v1"}
 
+#: ``policy`` values of :class:`PPOConfig`: ``"attention"``
+#: (:class:`~armtable.agents.goal_attention.GoalAttentionPolicy`, GoalOrdering), ``"slots"``
+#: (:class:`~armtable.agents.slot_scoring.SlotScoringPolicy`, TableAngle), ``"mlp"`` (SB3's
+#: ``MultiInputPolicy``), ``"auto"`` (the first two, by env).
+POLICIES = ("auto", "attention", "slots", "mlp")
+
 #: Training distributions (:func:`training_generator`).
 DISTRIBUTIONS = ("paper", "mixed")
 
@@ -69,10 +79,12 @@ UNEVEN_FACE_WEIGHTS: tuple[dict[str, float], ...] = (
 class PPOConfig:
     """Settings of :func:`train_ppo` (PPO's own are SB3's names).
 
-    policy : ``"attention"`` (GoalOrdering) or ``"mlp"``; ``"auto"``: attention where it applies.
+    policy : one of :data:`POLICIES`: ``"attention"`` (GoalOrdering), ``"slots"`` (TableAngle) or ``"mlp"``;
+        ``"auto"``: attention for GoalOrdering, slots for TableAngle.
     distribution : ``"paper"`` (even faces, fixed tool spin) or ``"mixed"`` (see :func:`training_generator`).
-    imitation_episodes / imitation_epochs / imitation_lr : behaviour cloning of ``greedy_move``
-        before PPO (attention policy only; 0 episodes: none).
+    imitation_episodes / imitation_epochs / imitation_lr : behaviour cloning of a teacher before
+        PPO (attention and slots policies; 0 episodes: none): ``greedy_move`` in GoalOrdering,
+        DM's placement in TableAngle (:func:`armtable.envs.table_angle.dm_action`).
     dagger_rounds : DAgger rounds after the cloning: ``imitation_episodes // 2`` episodes of
         the student's own play, labelled by the teacher, added to the data, then
         ``imitation_epochs // 2`` epochs on all of it.
@@ -119,10 +131,12 @@ class PPOConfig:
     def __post_init__(self) -> None:
         if self.env not in ENV_NAMES:
             raise ValueError(f"env must be one of {list(ENV_NAMES)}, got {self.env!r}")
-        if self.policy not in ("auto", "attention", "mlp"):
-            raise ValueError(f"policy must be 'auto', 'attention' or 'mlp', got {self.policy!r}")
+        if self.policy not in POLICIES:
+            raise ValueError(f"policy must be one of {list(POLICIES)}, got {self.policy!r}")
         if self.policy == "attention" and self.env != "goal_ordering":
-            raise ValueError("policy 'attention' is for env goal_ordering; table_angle trains 'mlp'")
+            raise ValueError("policy 'attention' is for env goal_ordering; table_angle trains 'slots' or 'mlp'")
+        if self.policy == "slots" and self.env != "table_angle":
+            raise ValueError("policy 'slots' is for env table_angle; goal_ordering trains 'attention' or 'mlp'")
         if self.distribution not in DISTRIBUTIONS:
             raise ValueError(f"distribution must be one of {list(DISTRIBUTIONS)}, got {self.distribution!r}")
         if not 1 <= self.n_goals[0] <= self.n_goals[1] <= self.max_goals:
@@ -146,10 +160,10 @@ class PPOConfig:
 
     @property
     def policy_kind(self) -> str:
-        """``"attention"`` or ``"mlp"``: what ``"auto"`` means for this env."""
+        """``"attention"``, ``"slots"`` or ``"mlp"``: what ``"auto"`` means for this env."""
         if self.policy != "auto":
             return self.policy
-        return "attention" if self.env == "goal_ordering" else "mlp"
+        return "attention" if self.env == "goal_ordering" else "slots"
 
     def to_dict(self) -> dict[str, Any]:
         out = asdict(self)
@@ -184,6 +198,10 @@ def training_generator(config: PPOConfig, pool_seed: int, pool_size: int) -> Any
 
 def env_kwargs(config: PPOConfig) -> dict[str, Any]:
     """The env settings beyond the id that ``config`` trains with (and its policy must be run with)."""
+    if config.env == "table_angle" and config.policy_kind == "slots":
+        # v0's exact masks: in v1 a blocked slot costs a step, and most of TableAngle's allowed
+        # slots are blocked (a lazy student tries them one by one, up to the step limit).
+        return {"checks": "eager"}
     return {"check_quickest": True} if config.env == "goal_ordering" and config.check_quickest else {}
 
 
@@ -225,19 +243,17 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     val_generator = training_generator(config, config.pool_seed + 1, config.eval_pool_size)
     validation = _Validation(make_env(config, val_generator, oracles=oracles), pool_instances(val_generator))
     tb = _tensorboard(out)
-    attention = config.policy_kind == "attention"
     if resume is not None:
         model = load_model(resume, env=train_env, tensorboard_log=tb)
     else:
-        from armtable.agents.goal_attention import GoalAttentionPolicy
-
+        policy, policy_kwargs = _policy(config, train_env.envs[0].unwrapped)
         torch.manual_seed(config.seed)
         model = MaskablePPO(
-            GoalAttentionPolicy if attention else "MultiInputPolicy", train_env, n_steps=config.n_steps,
+            policy, train_env, n_steps=config.n_steps,
             batch_size=config.batch_size, n_epochs=config.n_epochs, learning_rate=config.learning_rate,
             clip_range=config.clip_range, ent_coef=config.ent_coef, target_kl=config.target_kl, gamma=config.gamma,
             gae_lambda=config.gae_lambda, seed=config.seed, tensorboard_log=tb, device="cpu", verbose=0,
-            policy_kwargs={"embed_dim": config.embed_dim, "env_kwargs": env_kwargs(config)} if attention else None,
+            policy_kwargs=policy_kwargs,
         )  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "config.json", {"algo": "ppo", **config.to_dict()})
@@ -274,9 +290,27 @@ def train_ppo(config: PPOConfig, out: str | Path, *, resume: str | Path | None =
     return summary
 
 
+def _policy(config: PPOConfig, env: Any) -> tuple[Any, dict[str, Any] | None]:
+    """The policy class (or SB3 name) and ``policy_kwargs`` of ``config``, for the unwrapped ``env``."""
+    kind = config.policy_kind
+    if kind == "attention":
+        from armtable.agents.goal_attention import GoalAttentionPolicy
+
+        return GoalAttentionPolicy, {"embed_dim": config.embed_dim, "env_kwargs": env_kwargs(config)}
+    if kind == "slots":
+        from armtable.agents.slot_scoring import SlotScoringPolicy
+
+        angles = np.asarray(env.angles, dtype=float)
+        step = float(angles[1] - angles[0]) if len(angles) > 1 else 1.0
+        return SlotScoringPolicy, {"hidden": config.embed_dim, "max_branches": int(env.max_branches),
+                                   "table_lower": float(angles[0]), "table_step": step,
+                                   "env_kwargs": env_kwargs(config)}  # fmt: skip
+    return "MultiInputPolicy", None
+
+
 def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Validation, generator: Any,
                        progress: bool) -> dict[str, Any]:  # fmt: skip
-    """The teacher's validation return, and (attention policy) behaviour cloning of it, the clone saved as best.
+    """The teacher's validation return, and (attention, slots) behaviour cloning of it, the clone saved as best.
 
     The demonstrations are played on ``generator``'s training objects.
 
@@ -286,17 +320,17 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
     """
     from armtable.agents.imitation import collect_demonstrations, merge, pretrain
     from armtable.envs.goal_ordering import greedy_move_action
+    from armtable.envs.table_angle import dm_action
 
-    if config.env != "goal_ordering":
-        return {}
-    teacher = validation.returns(lambda obs, env: greedy_move_action(env)).mean()
+    teach = greedy_move_action if config.env == "goal_ordering" else dm_action
+    teacher = validation.returns(lambda obs, env: teach(env)).mean()
     entries: dict[str, Any] = {"validation_return_teacher": float(teacher), "validation_teacher": validation.last}
     if progress:
-        print(f"greedy_move on the validation pool: mean return {teacher:.4f}", file=sys.stderr, flush=True)
-    if config.policy_kind != "attention" or config.imitation_episodes == 0:
+        print(f"{teach.__name__} on the validation pool: mean return {teacher:.4f}", file=sys.stderr, flush=True)
+    if config.policy_kind == "mlp" or config.imitation_episodes == 0:
         return entries
     train = make_env(config, generator, oracles=validation.env.unwrapped.oracles)
-    demo = collect_demonstrations(train, greedy_move_action, config.imitation_episodes, seed=config.seed * 100_003,
+    demo = collect_demonstrations(train, teach, config.imitation_episodes, seed=config.seed * 100_003,
                                   progress=progress)  # fmt: skip
     stats = pretrain(model.policy, demo, epochs=config.imitation_epochs, lr=config.imitation_lr, seed=config.seed,
                      progress=progress)  # fmt: skip
@@ -305,7 +339,7 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
         return int(model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=False)[0])
 
     for round_ in range(1, config.dagger_rounds + 1):  # the student's states, the teacher's labels
-        more = collect_demonstrations(train, greedy_move_action, max(1, config.imitation_episodes // 2),
+        more = collect_demonstrations(train, teach, max(1, config.imitation_episodes // 2),
                                       seed=config.seed * 100_003 + 10_000 * round_, actor=student)  # fmt: skip
         demo = merge(demo, more)
         stats = pretrain(model.policy, demo, epochs=max(1, config.imitation_epochs // 2), lr=config.imitation_lr,

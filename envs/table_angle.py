@@ -16,9 +16,9 @@ from armtable.envs.oracle import OraclePool
 from armtable.envs.viewer import CellViewer
 from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.candidates import table_angles
-from armtable.planners.search import HOME, move_cost
+from armtable.planners.search import HOME, dijkstra_search, move_cost
 
-__all__ = ["TableAngleEnv"]
+__all__ = ["TableAngleEnv", "dm_action"]
 
 
 class TableAngleEnv(ArmTableEnv):
@@ -276,3 +276,38 @@ class TableAngleEnv(ArmTableEnv):
 
     def _settings(self) -> dict[str, Any]:
         return {"order": self._order_source, "max_branches": self.max_branches, "table_step_deg": 5.0}
+
+
+def dm_action(env: Any) -> int:
+    """DM's placement of the episode's order as a policy of ``TableAngle-v1`` or ``-v0`` (``env`` may be wrapped).
+
+    At the episode's first step DM (:func:`armtable.planners.search.dijkstra_search`, exact, on
+    the oracle's graph and its cache) places the whole order; each step then takes the slot of
+    DM's vertex for the goal placed now. Where the state has left DM's path (another policy
+    played the steps before: DAgger), where DM's vertex has no slot (a branch ranked ``K`` or
+    later, a via stage) or is not allowed, it takes the allowed slot with the quickest move,
+    GM's rule. ``ValueError`` if no slot is allowed.
+    """
+    base = env.unwrapped
+    if not isinstance(base, TableAngleEnv):
+        raise TypeError(f"dm_action needs a TableAngle env, got {type(base).__name__}")
+    mask = base.action_masks()
+    if not mask.any():
+        raise ValueError("dm_action: no allowed action (the episode has ended)")
+    key = (id(base.oracle), base.state.instance.name, tuple(base.order.tolist()))
+    plan = getattr(base, "_dm_plan", None)
+    if plan is None or plan[0] != key:
+        graph = base.oracle.graph
+        result = dijkstra_search(graph, base.order.tolist(), [graph.select(int(g)) for g in base.order])
+        vertices = result.vertices if result.path is not None and result.stages is None else None
+        plan = (key, vertices)
+        base._dm_plan = plan
+    vertices, st = plan[1], base.state
+    s = len(st.order)
+    on_path = vertices is not None and (s == 0 or tuple(st.position) == (int(base.order[s - 1]), vertices[s - 1]))
+    if on_path:
+        slot = base.slot_of(int(base.order[s]), int(vertices[s]))
+        if slot >= 0 and mask[slot]:
+            return slot
+    allowed = np.flatnonzero(mask)
+    return int(allowed[np.argmin(base._move_time[allowed])])

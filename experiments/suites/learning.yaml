@@ -28,6 +28,7 @@ methods:
   - {agent: clustered_lkh, label: lkh_gm, placement: gm}
   - {agent: matrix_lkh, label: matrix_lkh_gm, placement: gm}
   - {agent: clustered_lkh, label: lkh_rs_dm1, placement: rs_dm1}
+  - {agent: clustered_lkh, label: lkh_dm, placement: dm}  # the paper's first order placed exactly: ppo_angle's target
   - {agent: matrix_lkh, label: matrix_lkh_rs_dm1, placement: rs_dm1}
   # the paper's whole pipeline with its best method: outer loop over cluster orders, 60 s limit
   - rs_dm1

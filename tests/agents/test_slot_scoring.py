@@ -1,0 +1,76 @@
+"""The TableAngle slot policy and its DM teacher: shared slot scores, a GM prior, DM's placement replayed."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import armtable.envs  # noqa: F401
+from armtable.agents.slot_scoring import SlotScoringPolicy
+from armtable.envs.generator import FixedInstanceGenerator
+from armtable.envs.table_angle import dm_action
+from armtable.planners.problem.generator import random_instance
+from armtable.planners.search import dijkstra_search, greedy_search
+from armtable.planners.verify import verify_solution
+
+
+def _env(instance, max_goals: int, version: str = "v0") -> gym.Env:
+    return gym.make(f"armtable/TableAngle-{version}", generator=FixedInstanceGenerator([instance]), max_goals=max_goals)
+
+
+def _policy(env: gym.Env, seed: int = 0) -> SlotScoringPolicy:
+    torch.manual_seed(seed)
+    return SlotScoringPolicy(env.observation_space, env.action_space, lambda _: 1e-3, hidden=16)
+
+
+def _logits(policy: SlotScoringPolicy, obs: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
+    tensors = {k: torch.as_tensor(v)[None] for k, v in obs.items()}
+    with torch.no_grad():
+        dist = policy.get_distribution(tensors, action_masks=mask[None])
+    return dist.distribution.logits[0].numpy()
+
+
+@pytest.fixture(scope="module")
+def instance():
+    return random_instance(6, np.random.default_rng(11))
+
+
+def _play(env: gym.Env, act) -> dict:
+    obs, info = env.reset(seed=0)
+    done = False
+    while not done:
+        obs, _, done, truncated, info = env.step(int(act(obs, env)))
+        done = done or truncated
+    return info
+
+
+def test_dm_teacher_replays_dm_placement_of_the_order(instance):
+    """An episode played by dm_action is DM's exact placement of the env's order: same T, and it verifies."""
+    env = _env(instance, 6)
+    info = _play(env, lambda obs, e: dm_action(e))
+    base = env.unwrapped
+    graph, order = base.oracle.graph, base.order.tolist()
+    dm = dijkstra_search(graph, order, [graph.select(g) for g in order])
+    gm = greedy_search(graph, order, [graph.select(g) for g in order])
+    assert "solution" in info, info.get("failure")
+    assert info["solution"]["working_time_s"] == pytest.approx(dm.working_time, abs=1e-9)
+    assert dm.working_time <= gm.working_time + 1e-9
+    assert verify_solution(instance, info["solution"], check_collisions=False).valid
+
+
+def test_untrained_policy_is_gm_rule_and_its_weights_do_not_depend_on_the_padded_size(instance):
+    """The score's last layer starts at 0: the argmax slot is the quickest allowed move (GM's step);
+    weights built for M = 6 load strictly into M = 11 and score the slots the same."""
+    small, large = _env(instance, 6), _env(instance, 11)
+    a, b = _policy(small), _policy(large, seed=1)
+    b.load_state_dict(a.state_dict())
+    obs_a, _ = small.reset(seed=0)
+    obs_b, _ = large.reset(seed=0)
+    mask = small.unwrapped.action_masks()
+    la, lb = _logits(a, obs_a, mask), _logits(b, obs_b, large.unwrapped.action_masks())
+    np.testing.assert_allclose(la, lb, rtol=1e-4, atol=1e-4)
+    times = np.where(mask, obs_a["candidate_move_time"], np.inf)
+    assert np.argmax(la) == np.argmin(times)
+    assert np.all(la[~mask] < -1e7)
