@@ -1,9 +1,10 @@
-"""The ``armtable`` command line: one parser, built from three groups of subcommands.
+"""The ``armtable`` command line: one parser, built from four groups of subcommands.
 
 - :mod:`armtable.cli.plan` - ``generate``, ``urdf``, ``info``, ``solve``, ``bound``,
   ``verify``, ``animate`` (the planners);
 - :mod:`armtable.cli.learn` - ``train``, ``evaluate``, ``convert-checkpoint`` (the agents);
-- :mod:`armtable.cli.experiments` - ``experiments run``, ``experiments report``.
+- :mod:`armtable.cli.experiments` - ``experiments run``, ``experiments report``;
+- :mod:`armtable.cli.placement` - ``place-base`` (the arm base pose that minimises T).
 
 Each subcommand is a thin wrapper over a library function; heavy imports happen inside the
 handler that needs them. Bad input prints one line ``armtable: error: <file>: <field>: <reason>``
@@ -37,7 +38,7 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``armtable`` command."""
     from armtable import __version__
-    from armtable.cli import experiments, learn, plan
+    from armtable.cli import experiments, learn, placement, plan
 
     parser = _Parser(prog="armtable", description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"armtable {__version__}")
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.register(sub)
     learn.register(sub)
     experiments.register(sub)
+    placement.register(sub)
     return parser
 
 
