@@ -5,7 +5,8 @@ objectives out), so the caller can evaluate a batch in parallel; the optimiser i
 from a ``numpy`` Generator seeded by ``seed`` (same seed and same objectives, same points asked).
 The search stops when ``budget`` points have been asked (the last batch is cut to fit), when
 differential evolution converges, or when ``evaluate`` raises :class:`StopSearch` (a time
-limit); a ``KeyboardInterrupt`` passes through to the caller, who keeps what was evaluated.
+limit); a ``KeyboardInterrupt`` or an error of ``evaluate`` passes through to the caller, who
+keeps what was evaluated.
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ class SearchOutcome:
 
     asked: int
     stop: str
+
+
+class _Passthrough(Exception):  # noqa: N818
+    """Carries an evaluator's TypeError or ValueError past scipy, which would turn it into a RuntimeError."""
+
+    def __init__(self, error: Exception) -> None:
+        super().__init__(str(error))
+        self.error = error
 
 
 def _never_called(x: np.ndarray) -> float:
@@ -69,7 +78,10 @@ def search_box(
         take = points[: budget - asked]
         if not len(take):
             raise StopSearch("budget")
-        values = np.asarray(evaluate(take), dtype=float).reshape(-1)
+        try:
+            values = np.asarray(evaluate(take), dtype=float).reshape(-1)
+        except (TypeError, ValueError) as e:
+            raise _Passthrough(e) from e
         asked += len(take)
         if len(take) < len(points):
             raise StopSearch("budget")
@@ -83,4 +95,6 @@ def search_box(
         )  # fmt: skip
     except StopSearch as stop:
         return SearchOutcome(asked, stop.reason)
+    except _Passthrough as p:
+        raise p.error from None
     return SearchOutcome(asked, "converged" if result.success else "maxiter")
