@@ -79,10 +79,10 @@ def _cmd_place_base(args: argparse.Namespace) -> int:
                     f"{f', yaw {yaw}' if yaw else ''}; budget {args.budget}, limit {args.time_limit:g} s"
                     f"{'; resuming' if run.resumed else ''}; start base "
                     f"{'in the region' if start else 'outside the region'}")  # fmt: skip
-    try:
-        result = run.run()
-    except KeyboardInterrupt:
-        print(f"armtable: interrupted; the best base so far is in {out}", file=sys.stderr)
+    result = run.run()
+    if result.stop == "interrupted":
+        kept = f"the best base so far is in {out}" if result.files else "no feasible base yet, nothing written"
+        print(f"armtable: interrupted after {result.evaluated} evaluations; {kept}", file=sys.stderr)
         return 130
     if result.best is None:
         print(f"armtable: no feasible base in {result.asked} bases ({result.stop})", file=sys.stderr)

@@ -144,10 +144,16 @@ class PlacementRun:
         self._start_record: EvalRecord | None = None
         self._asked = self._evaluated = self._batches = self._answered = 0
         self._clock = time.monotonic()
+        start = settings.start_point()
+        self._start_key = None if start is None else settings.pose(np.asarray(start)).as_tuple()
+        if self.resumed:
+            self.log.open()
 
     # ------------------------------------------------------------------ records
     def _record(self, record: EvalRecord, seq: int, files: tuple[dict, dict] | None = None) -> None:
         """Keep ``record`` (asked as number ``seq``): best files first, then the CSV row."""
+        if record.key == self._start_key:
+            self._start_record = record
         if record.feasible and (self._best is None or (record.objective, seq) < self._best[:2]):
             self._best = (record.objective, seq, record)
             if files is not None:
@@ -271,45 +277,38 @@ class PlacementRun:
                     self._say(record)
                     self._check_time()
         if first:
-            self._note_start(answers)
             if not any(r.feasible for r in answers.values()) and not self.log.is_open:
                 raise NoReachableBaseError("<command line>", "--x/--y", _no_base_reason(list(answers.values())))
         return np.array([answers[p.as_tuple()].objective for p in poses])
 
     def _record_cached(self, record: EvalRecord, seq: int) -> None:
+        if record.key == self._start_key:
+            self._start_record = record
         if record.feasible and (self._best is None or (record.objective, seq) < self._best[:2]):
             self._best = (record.objective, seq, record)
             self._best_files = None
         self._say(record, cached=True)
 
-    def _note_start(self, answers: dict) -> None:
-        start = self.settings.start_point()
-        if start is not None:
-            self._start_record = answers.get(self.settings.pose(np.asarray(start)).as_tuple())
-
     # ------------------------------------------------------------------ the search
     def run(self) -> PlacementResult:
         """Search until the budget, convergence, the time limit or Ctrl-C; write the final files.
 
-        Raises :class:`NoReachableBaseError` (nothing written) if the first batch has no feasible base;
-        a ``KeyboardInterrupt`` is re-raised after the files are written.
+        Raises :class:`NoReachableBaseError` (nothing written) if the first batch has no feasible base.
+        After Ctrl-C the files of the best so far are written and ``stop`` is ``"interrupted"``.
         """
         s = self.settings
-        interrupted = False
         try:
             outcome = search_box(s.bounds, self.evaluate, budget=self.budget, seed=s.seed, popsize=s.popsize,
                                  x0=s.start_point())  # fmt: skip
             stop = outcome.stop
         except KeyboardInterrupt:
-            interrupted, stop = True, "interrupted"
+            stop = "interrupted"
         finally:
             self.log.close()
         result = PlacementResult(self._best[2] if self._best else None, self._start_record, self._asked,
                                  self._evaluated, stop)  # fmt: skip
         if self._best is not None and (self.log.path.exists() or self.resumed):
             result.files = self._finish(result)
-        if interrupted:
-            raise KeyboardInterrupt
         return result
 
     def _finish(self, result: PlacementResult) -> list[Path]:

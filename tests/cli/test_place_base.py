@@ -125,6 +125,15 @@ def test_other_arguments_in_a_used_folder_are_refused(tiny, first_run, capsys):
     assert sorted(p.name for p in first_run.iterdir()) == before
 
 
+def test_a_time_limit_before_any_feasible_base_exits_3_and_writes_nothing(tiny, tmp_path, capsys):
+    args = _args(tiny, tmp_path / "out")
+    args[args.index("--time-limit") + 1] = "1e-9"
+    capsys.readouterr()
+    assert main(args) == 3
+    assert "time limit" in capsys.readouterr().err.strip().splitlines()[-1]
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize(
     ("change", "where"),
     [
@@ -148,3 +157,29 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(tiny, tmp_path, caps
     assert len(err) <= 2 and err[-1].startswith("armtable: error:") and where in err[-1]
     assert not any("Traceback" in line for line in err)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_sigkilled_run_resumes_with_only_the_missing_evaluations(tiny, first_run, tmp_path):
+    """A real ``SIGKILL`` while bases are being evaluated; the rerun evaluates only what is missing."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "sigkill"
+    proc = subprocess.Popen([sys.executable, "-m", "armtable", *_args(tiny, out)], stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300  # not a measurement: only a guard against a hang (a cold numba cache)
+    csv_path = out / "evaluations.csv"
+    while time.monotonic() < deadline and proc.poll() is None:
+        if csv_path.exists() and csv_path.read_text().count("\n") >= 4:  # the header and 3 bases
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = csv_path.read_text().count("\n") - 1
+    assert 3 <= done < BUDGET
+    assert main(_args(tiny, out)) == 0
+    assert _summary(out)["evaluated_this_run"] == BUDGET - done
+    key = lambda r: (r["x_m"], r["y_m"], r["yaw_rad"], r["objective"], r["status"])  # noqa: E731
+    assert sorted(map(key, _rows(out))) == sorted(map(key, _rows(first_run)))
