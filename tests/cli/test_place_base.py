@@ -116,6 +116,16 @@ def test_same_seed_same_result_other_seed_other_bases(tiny, first_run, tmp_path)
     assert solution(again) == solution(first_run)
 
 
+def test_a_yaw_range_searches_yawed_bases_whose_plans_verify(tiny, tmp_path):
+    out = tmp_path / "yaw"
+    assert main(_args(tiny, out, "--yaw", "-0.5", "0.5", budget=6)) == 0
+    yaws = [float(r["yaw_rad"]) for r in _rows(out)]
+    assert len(yaws) == 6 and yaws[0] == 0.0 and all(-0.5 <= y <= 0.5 for y in yaws) and len(set(yaws)) > 1
+    best = load_instance(out / "best_instance.json")
+    assert base_pose(best.cell).yaw == pytest.approx(_summary(out)["best"]["yaw_rad"], abs=1e-12)
+    assert verify_solution(best, read_json(out / "best_solution.json")).valid
+
+
 def test_other_arguments_in_a_used_folder_are_refused(tiny, first_run, capsys):
     before = sorted(p.name for p in first_run.iterdir())
     capsys.readouterr()
