@@ -19,6 +19,10 @@ Frames
     the workpiece's bottom face (on the table top), axes parallel to the box edges.
 
 Sources: the joint speeds, base position, table and workpiece sizes are the paper's (Table I).
+The joint accelerations are an assumption (:data:`RAMP_TIME`): neither the paper nor the public
+Denso VS-6556/6577 data sheets give them, and URDF's ``<limit>`` has no field for them, so they
+live here, in the cell (``max_acceleration`` of :class:`ArmModel` and :class:`TableModel`), and in
+the instance file's ``cell`` (``arm.max_acceleration``, ``table.max_acceleration``).
 The arm geometry is public kinematic data of the Denso VS-6556 / VS-6577 written as OPW
 parameters (Brandstoetter, Angerer, Hofbaur 2014), with the joint limits of their data
 sheets; the collision boxes are sized like the real links, not measured from CAD.
@@ -35,6 +39,7 @@ from armtable.planners.cell.transforms import rot_z, transform
 __all__ = [
     "ARM_LINKS",
     "HOME_TCP_POSITION",
+    "RAMP_TIME",
     "TABLE_LINKS",
     "TOOL_DOWN",
     "ArmModel",
@@ -54,6 +59,11 @@ ARM_LINKS: tuple[str, ...] = ("base", "link_1", "link_2", "link_3", "link_4", "l
 
 #: Frames on the table side.
 TABLE_LINKS: tuple[str, ...] = ("table", "object")
+
+#: The assumed time (s) a joint takes from rest to its top speed at full acceleration: the default
+#: acceleration of a joint is ``a_j = v_j / RAMP_TIME`` (rad/s^2). Not from a data sheet (none
+#: publishes the VS-series' joint accelerations); 0.2 s is typical of 6-kg-class arms.
+RAMP_TIME: float = 0.2
 
 
 @dataclass(frozen=True)
@@ -92,7 +102,10 @@ class Box:
 
 @dataclass(frozen=True)
 class ArmModel:
-    """A 6-axis OPW arm: geometry, joint limits (rad), speeds (rad/s), tool and collision boxes."""
+    """A 6-axis OPW arm: geometry, joint limits (rad), speeds (rad/s), tool and collision boxes.
+
+    ``max_acceleration`` (rad/s^2, 6 values): empty means the default ``max_speed / RAMP_TIME``.
+    """
 
     name: str
     opw: OPWParameters
@@ -103,6 +116,11 @@ class ArmModel:
     base_rotation: tuple[tuple[float, float, float], ...] = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     tool_length: float = 0.100
     boxes: tuple[Box, ...] = ()
+    max_acceleration: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not self.max_acceleration:
+            object.__setattr__(self, "max_acceleration", tuple(float(v) / RAMP_TIME for v in self.max_speed))
 
     @property
     def world_from_base(self) -> np.ndarray:
@@ -115,6 +133,7 @@ class TableModel:
     """The rotary table: joint limits (rad), speed (rad/s), height of its top (m), boxes.
 
     ``object_origin`` is the origin of the ``object`` frame in the ``table`` frame (m).
+    ``max_acceleration`` (rad/s^2): None means the default ``max_speed / RAMP_TIME``.
     """
 
     lower: float
@@ -123,6 +142,11 @@ class TableModel:
     top_height: float
     boxes: tuple[Box, ...]
     object_origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    max_acceleration: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_acceleration is None:
+            object.__setattr__(self, "max_acceleration", float(self.max_speed) / RAMP_TIME)
 
     def world_from_table(self, theta0: np.ndarray | float) -> np.ndarray:
         """``(..., 4, 4)`` pose of the table frame for table angles ``theta0`` (rad, shape ``(...)``)."""
@@ -165,6 +189,11 @@ class Cell:
     def max_speed(self) -> np.ndarray:
         """Joint speed limits, shape ``(7,)`` (rad/s), table first."""
         return np.array([self.table.max_speed, *self.arm.max_speed])
+
+    @property
+    def max_acceleration(self) -> np.ndarray:
+        """Joint acceleration limits, shape ``(7,)`` (rad/s^2), table first (see :data:`RAMP_TIME`)."""
+        return np.array([self.table.max_acceleration, *self.arm.max_acceleration])
 
     def workpiece_box(self) -> Box:
         """The workpiece box (in the ``object`` frame)."""

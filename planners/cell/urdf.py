@@ -224,7 +224,9 @@ def cell_to_urdf(cell: Cell, name: str | None = None) -> str:
 
     Joints: ``table_joint`` (the table angle ``theta0``) and ``joint_1`` .. ``joint_6``
     (J1..J6), revolute, with the cell's limits (rad) and speeds (rad/s); the rest is fixed. See
-    the module docstring for the tree. Raises ``ValueError`` if a box names an unknown link.
+    the module docstring for the tree. URDF's ``<limit>`` has no acceleration: the cell's
+    ``max_acceleration`` stays in the instance file (``cell.arm`` / ``cell.table``), not here.
+    Raises ``ValueError`` if a box names an unknown link.
     """
     _check_cell(cell)
     arm, table = cell.arm, cell.table

@@ -50,6 +50,7 @@ from armtable.planners.fileio import InputError, json_number, read_json, write_j
 from armtable.planners.fileio import short_repr as _short
 
 __all__ = [
+    "ACCELERATION_RANGE",
     "FACES",
     "INSTANCE_FORMAT",
     "MAX_ANGLE",
@@ -76,6 +77,8 @@ MAX_LENGTH = 100.0
 MAX_ANGLE = 4.0 * math.pi
 #: Joint and table speeds (rad/s) an instance may hold.
 SPEED_RANGE = (1e-3, 1e3)
+#: Joint and table accelerations (rad/s^2) an instance may hold.
+ACCELERATION_RANGE = (1e-3, 1e5)
 #: Longest name or distribution record (characters).
 MAX_LABEL = 200
 #: Largest entry of a rotation matrix (a little above 1 for rounding).
@@ -195,6 +198,7 @@ def cell_to_dict(cell: Cell) -> dict[str, Any]:
             "lower": list(arm.lower),
             "upper": list(arm.upper),
             "max_speed": list(arm.max_speed),
+            "max_acceleration": list(arm.max_acceleration),
             "base_position": list(arm.base_position),
             "base_rotation": [list(r) for r in arm.base_rotation],
             "tool_length": arm.tool_length,
@@ -204,6 +208,7 @@ def cell_to_dict(cell: Cell) -> dict[str, Any]:
             "lower": table.lower,
             "upper": table.upper,
             "max_speed": table.max_speed,
+            "max_acceleration": table.max_acceleration,
             "top_height": table.top_height,
             "object_origin": list(table.object_origin),
             "boxes": [_box_dict(b) for b in table.boxes],
@@ -300,6 +305,17 @@ def _parse_boxes(f: _Fields, key: str, links: tuple[str, ...]) -> tuple[Box, ...
     return tuple(boxes)
 
 
+def _accelerations(f: _Fields, shape: tuple[int, ...]) -> np.ndarray | None:
+    """``f.max_acceleration`` (rad/s^2, ``shape``), checked finite and in :data:`ACCELERATION_RANGE`;
+    None when absent (files before the field: the cell's defaults, :data:`~armtable.planners.cell.model.RAMP_TIME`)."""
+    if "max_acceleration" not in f.data:
+        return None
+    accel = f.array("max_acceleration", shape, bound=ACCELERATION_RANGE[1])
+    if np.any(accel < ACCELERATION_RANGE[0]):
+        raise f.error("max_acceleration", f"accelerations must be >= {ACCELERATION_RANGE[0]:g} rad/s^2 (> 0)")
+    return accel
+
+
 def _parse_cell(f: _Fields, key: str) -> Cell:
     value = f.raw(key)
     if isinstance(value, str):
@@ -321,6 +337,7 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
     speed = a.array("max_speed", (6,), bound=SPEED_RANGE[1])
     if np.any(speed < SPEED_RANGE[0]):
         raise a.error("max_speed", f"joint speeds must be >= {SPEED_RANGE[0]:g} rad/s")
+    accel = _accelerations(a, (6,))
     try:
         base_rotation = check_rotation(a.array("base_rotation", (3, 3), bound=_MAX_ROTATION_ENTRY))
     except ValueError as e:
@@ -335,6 +352,7 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
         base_rotation=tuple(tuple(r) for r in base_rotation),
         tool_length=a.number("tool_length", positive=True),
         boxes=_parse_boxes(a, "boxes", ARM_LINKS),
+        max_acceleration=() if accel is None else tuple(accel),
     )
     if not arm.boxes:
         raise a.error("boxes", "needs at least one box (the arm's collision geometry)")
@@ -345,6 +363,7 @@ def _parse_cell(f: _Fields, key: str) -> Cell:
         top_height=t.number("top_height"),
         boxes=_parse_boxes(t, "boxes", TABLE_LINKS),
         object_origin=tuple(t.array("object_origin", (3,))),
+        max_acceleration=None if (table_accel := _accelerations(t, ())) is None else float(table_accel),
     )
     if table.lower >= table.upper:
         raise t.error("upper", "must exceed lower")
