@@ -135,12 +135,13 @@ def lower_bound(graph: SearchGraph, upper: float | None = None) -> LowerBound:
     return LowerBound(held_karp_bound(m, upper=upper), m)
 
 
-def instance_bound(instance: Instance, upper: float | None = None) -> LowerBound:
+def instance_bound(instance: Instance, upper: float | None = None, time_model: str = "velocity") -> LowerBound:
     """:func:`lower_bound` of ``instance`` over the fine candidate set (5 degrees x every IK branch).
 
-    The Table II methods all search subsets of this set, so it bounds every one of them.
+    The Table II methods all search subsets of this set, so it bounds every one of them (moves
+    timed under ``time_model``, :mod:`armtable.planners.cell.timing`).
     """
-    return lower_bound(build_graph(instance), upper)
+    return lower_bound(build_graph(instance, time_model=time_model), upper)
 
 
 def gap_stats(bound: LowerBound, working_time: float) -> dict[str, float]:

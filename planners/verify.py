@@ -13,7 +13,10 @@ form, format ``armtable-solution/1``) is valid for an instance when:
   with python-fcl distances and the motion bound (:mod:`armtable.planners.verify_moves`), with
   ``margin`` (m) for every arm link but the tool, and reports each move's smallest clearance;
   ``collision="sampled"`` checks python-fcl samples at 1 degree, the paper's definition;
-- ``working_time_s`` equals T recomputed from the path (eq. 1 with eq. 3).
+- ``working_time_s`` equals T recomputed from the path (eq. 1) under the solution's time model:
+  ``settings.time_model`` (``"velocity"``, eq. 3, when absent, as in files before it existed;
+  ``"trapezoid"``: :mod:`armtable.planners.cell.timing`), so a plan timed one way and labelled
+  the other is rejected.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import numpy as np
 from armtable.planners.cell.collision import MOVE_STEP, FCLChecker
 from armtable.planners.cell.kinematics import object_from_tcp
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.timing import TIME_MODELS
 from armtable.planners.fileio import json_number
 from armtable.planners.fileio import short_repr as _short
 from armtable.planners.problem.instance import Instance
@@ -34,8 +38,8 @@ from armtable.planners.search import move_cost
 from armtable.planners.solution import SOLUTION_FORMAT
 from armtable.planners.verify_moves import verify_move
 
-__all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_working_time", "planned_collision",
-           "verify_solution"]  # fmt: skip
+__all__ = ["POSITION_TOLERANCE", "ROTATION_TOLERANCE", "Verdict", "path_move_times", "path_working_time",
+           "planned_collision", "solution_time_model", "verify_solution"]  # fmt: skip
 
 #: TCP position tolerance at a goal (m).
 POSITION_TOLERANCE = 1e-3
@@ -84,10 +88,30 @@ def _path_rows(value: Any) -> tuple[np.ndarray | None, str]:
     return np.array(value, dtype=float), ""
 
 
-def path_working_time(instance: Instance, path: np.ndarray) -> float:
-    """T of a path ``(R, 7)``: the sum of eq. (3) over consecutive rows (s)."""
+def path_move_times(instance: Instance, path: np.ndarray, time_model: str = "velocity") -> np.ndarray:
+    """``(R - 1,)`` times (s) of the moves between consecutive rows of a path ``(R, 7)`` under ``time_model``."""
     path = np.asarray(path, dtype=float)
-    return float(np.sum(move_cost(path[:-1], path[1:], instance.cell.max_speed)))
+    cell = instance.cell
+    return move_cost(path[:-1], path[1:], cell.max_speed, cell.max_acceleration, time_model)
+
+
+def path_working_time(instance: Instance, path: np.ndarray, time_model: str = "velocity") -> float:
+    """T of a path ``(R, 7)``: the sum of its move times (s) under ``time_model`` (eq. 3 for ``"velocity"``)."""
+    return float(np.sum(path_move_times(instance, path, time_model)))
+
+
+def solution_time_model(solution: dict[str, Any]) -> str:
+    """The time model a solution (JSON form) was timed with: its ``settings.time_model``, else its
+    placement's (``settings.placement_settings.time_model``), else ``"velocity"`` (files before the
+    field). ``ValueError`` if the recorded value is not a known model."""
+    settings = solution.get("settings") if isinstance(solution, dict) else None
+    settings = settings if isinstance(settings, dict) else {}
+    placed = settings.get("placement_settings")
+    source = placed if "time_model" not in settings and isinstance(placed, dict) else settings
+    model = source.get("time_model", "velocity")
+    if model not in TIME_MODELS:
+        raise ValueError(f"settings.time_model: expected one of {', '.join(TIME_MODELS)}, got {_short(model)}")
+    return model
 
 
 def planned_collision(solution: dict[str, Any]) -> dict[str, Any]:
@@ -154,6 +178,10 @@ def verify_solution(
     claimed = _number(solution["working_time_s"])
     if claimed is None:
         errors.append(f"working_time_s: expected a finite number of seconds, got {_short(solution['working_time_s'])}")
+    try:
+        time_model = solution_time_model(solution)
+    except ValueError as e:
+        return Verdict(False, [*errors, str(e)])
 
     cell = instance.cell
     home = np.asarray(instance.home)
@@ -208,7 +236,7 @@ def verify_solution(
                               f"{f', margin {margin:g} m' if margin else ''}): {why}")  # fmt: skip
 
     with np.errstate(over="ignore"):
-        T = path_working_time(instance, path)
+        T = path_working_time(instance, path, time_model)
     if claimed is not None and not np.isclose(claimed, T, rtol=1e-9, atol=1e-9):
-        errors.append(f"working_time_s: claims {claimed:.10g} s, the path takes {T:.10g} s")
+        errors.append(f"working_time_s: claims {claimed:.10g} s, the path takes {T:.10g} s ({time_model} model)")
     return Verdict(not errors, errors, T, clearances)

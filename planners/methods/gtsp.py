@@ -65,6 +65,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, build_graph, dijkstra_search
@@ -96,6 +97,7 @@ class GtspOptions:
     one_branch : one IK branch per table angle in the GTSP.
     solution_limit : stop the routing search after this many solutions (None: no limit).
     collisions : ``"penalty"`` or ``"remove"``, the encoding of colliding moves.
+    time_model : the move time of the arcs and of DM (:mod:`armtable.planners.cell.timing`).
     """
 
     time_limit: float = 30.0
@@ -104,6 +106,10 @@ class GtspOptions:
     seed: int = 0
     solution_limit: int | None = None
     collisions: str = "penalty"
+    time_model: str = "velocity"
+
+    def __post_init__(self) -> None:
+        check_time_model(self.time_model)
 
 
 _FINE_STEP_DEG = float(np.rad2deg(FINE_STEP))
@@ -274,6 +280,7 @@ def solve_gtsp(
     solution_limit: int | None = None,
     collisions: str = "penalty",
     graph: SearchGraph | None = None,
+    time_model: str = "velocity",
 ) -> Solution:
     """GTSP over a reduced candidate set by OR-Tools, then DM over the full set for its order.
 
@@ -283,11 +290,14 @@ def solve_gtsp(
     and ``solution_limit`` optionally stops its search after that many solutions.
     ``collisions`` is the encoding of colliding moves, ``"penalty"`` (default) or ``"remove"``
     (see the module docstring). ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph`
-    of ``instance`` (None: built here).
+    of ``instance`` (None: built here) timing moves under ``time_model``
+    (:mod:`armtable.planners.cell.timing`).
     """
     ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
-    graph = build_graph(instance) if graph is None else graph
+    graph = build_graph(instance, time_model=check_time_model(time_model)) if graph is None else graph
+    if graph.time_model != time_model:
+        raise ValueError(f"the graph times moves with the {graph.time_model} model, gtsp with {time_model}")
     n_goals = len(instance.goals)
     angle_idx = np.arange(0, len(graph.candidates.angles), ratio)
     selections, widened = reduced_selections(graph, n_goals, angle_idx, one_branch)
@@ -303,6 +313,7 @@ def solve_gtsp(
         "collisions": collisions,
         "collision": graph.collision,
         "margin": graph.margin,
+        "time_model": graph.time_model,
     }
     stats: dict[str, Any] = {"gtsp_nodes": int(sum(len(s) for s in selections)), "gtsp_goals_widened": len(widened)}
     time_up = False

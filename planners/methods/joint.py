@@ -56,10 +56,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
 from armtable.planners.ordering import matrix_tour_order
 from armtable.planners.problem.instance import Instance
-from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
+from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search
 from armtable.planners.search.matrix import goal_distance_matrix
 from armtable.planners.solution import Solution, SolveStats
 
@@ -89,6 +90,7 @@ class JointOptions:
     max_kicks : stop after this many kicks (None: until the time limit).
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
+    time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
     """
 
     time_limit: float = 60.0
@@ -103,6 +105,7 @@ class JointOptions:
     max_kicks: int | None = None
     collision: str = "certified"
     margin: float = 0.0
+    time_model: str = "velocity"
 
     def __post_init__(self) -> None:
         if not self.time_limit > 0:
@@ -127,6 +130,7 @@ class JointOptions:
         if self.window < 2:
             raise ValueError(f"window must be >= 2 positions, got {self.window}")
         check_collision_mode(self.collision, self.margin)
+        check_time_model(self.time_model)
 
 
 class OrderTables:
@@ -182,7 +186,7 @@ def configuration_tour(
 ) -> list[int]:
     """The best order (by LKH) through fixed configurations: goal ``order[s]`` at ``vertices[s]``.
 
-    The tour starts and ends at home; a move's cost is eq. (3), plus a large penalty where the
+    The tour starts and ends at home; a move's cost is its time (the graph's time model), plus a large penalty where the
     straight move collides (checked through ``graph``, so verdicts are cached and shared with
     DM). ``runs`` is LKH's number of restarts. Returns a permutation of ``order``.
     """
@@ -190,7 +194,7 @@ def configuration_tour(
     goals = [HOME, *order]
     verts = [0, *(int(v) for v in vertices)]
     q = np.array([graph.vertices(g)[v] for g, v in zip(goals, verts, strict=True)])
-    cost = move_cost(q[:, None, :], q[None, :, :], graph.max_speed)
+    cost = graph.move_time(q[:, None, :], q[None, :, :])
     a, b = np.triu_indices(len(goals), 1)
     hit = graph.check_moves(
         [(goals[i], verts[i], goals[j], verts[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
@@ -276,6 +280,7 @@ class JointOptimizer:
                 max_orders=self.options.start_max_orders,
                 collision=self.options.collision,
                 margin=self.options.margin,
+                time_model=self.options.time_model,
             ),
             graph,
         )

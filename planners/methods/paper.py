@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
@@ -91,6 +92,8 @@ class SolverOptions:
     collision : ``"certified"`` (every configuration of a move; the default) or ``"sampled"``
         (the paper's 1-degree samples): what a collision-free move is (:mod:`armtable.planners.cell.moves`).
     margin : clearance (m) every arm link but the tool keeps from the table side (certified only).
+    time_model : ``"velocity"`` (eq. 3, the paper's; the default) or ``"trapezoid"`` (the cell's
+        joint accelerations too): the move time every search minimises (:mod:`armtable.planners.cell.timing`).
     """
 
     method: str = "rs_dm1"
@@ -102,6 +105,7 @@ class SolverOptions:
     via_points: bool = True
     collision: str = "certified"
     margin: float = 0.0
+    time_model: str = "velocity"
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -111,6 +115,7 @@ class SolverOptions:
         if not 0 < self.spin_step <= 2 * np.pi:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
         check_collision_mode(self.collision, self.margin)
+        check_time_model(self.time_model)
 
 
 class Solver:
@@ -131,13 +136,16 @@ class Solver:
         if graph is None:
             opts = self.options
             graph = build_graph(instance, self.method.step, opts.spin_step, collision=opts.collision,
-                                margin=opts.margin)  # fmt: skip
+                                margin=opts.margin, time_model=opts.time_model)  # fmt: skip
         elif not np.allclose(np.diff(graph.candidates.angles[:2]), self.method.step) or (
             graph.spin_step != self.options.spin_step
         ):
             raise ValueError("the graph was built with another table step or spin step than the method's")
         elif (graph.collision, graph.margin) != (self.options.collision, self.options.margin):
             raise ValueError("the graph was built with another collision mode or margin than the method's")
+        elif graph.time_model != self.options.time_model:
+            raise ValueError(f"the graph times moves with the {graph.time_model} model, the method with "
+                             f"{self.options.time_model}")  # fmt: skip
         self.graph = graph
         self.candidates = graph.candidates
         self.angles = graph.candidates.angles

@@ -43,7 +43,7 @@ def _run_joint(instance: Instance, options: JointOptions, graph: SearchGraph | N
 def _run_robotsp(instance: Instance, options: RobotspOptions, graph: SearchGraph | None, progress: Any) -> Solution:
     from armtable.planners.methods.robotsp import solve_robotsp
 
-    return solve_robotsp(instance, seed=options.seed, graph=graph)
+    return solve_robotsp(instance, seed=options.seed, graph=graph, time_model=options.time_model)
 
 
 def _run_gtsp(instance: Instance, options: GtspOptions, graph: SearchGraph | None, progress: Any) -> Solution:
@@ -123,10 +123,11 @@ def make_options(method: str, *, from_cli: bool = False, **fields: Any) -> Any:
 
 
 def graph_for(instance: Instance, options: Any) -> SearchGraph:
-    """The search graph that ``options`` (any method's) searches: the fine grid, its spin step and
-    collision mode where the options have them, :func:`~armtable.planners.search.build_graph`'s
-    defaults where not."""
-    fields = {name: getattr(options, name) for name in ("spin_step", "collision", "margin") if hasattr(options, name)}
+    """The search graph that ``options`` (any method's) searches: the fine grid, its spin step,
+    collision mode and time model where the options have them, :func:`~armtable.planners.search.build_graph`'s
+    defaults where not. A graph times moves one way only, so one built for another time model is never reused."""
+    names = ("spin_step", "collision", "margin", "time_model")
+    fields = {name: getattr(options, name) for name in names if hasattr(options, name)}
     return build_graph(instance, **fields)
 
 

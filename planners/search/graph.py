@@ -2,10 +2,12 @@
 
 Stage 0 and stage N+1 hold the home configuration; stage s (1..N) holds the candidate
 configurations of the s-th goal of the order (table angle + IK branch). An edge is a straight
-joint-space move; its weight is eq. (3) with the table as joint 0::
+joint-space move; its weight is the move's time under the graph's ``time_model``
+(:mod:`armtable.planners.cell.timing`): eq. (3) with the table as joint 0 for ``"velocity"``::
 
     c(a, b) = max_j |a_j - b_j| / v_max_j          (seconds)
 
+or the straight-line trapezoid time for ``"trapezoid"``,
 and it is usable only if the move is collision-free (:mod:`armtable.planners.cell.collision`).
 A :class:`SearchGraph` holds what does not depend on the order: the candidate vertices, cost
 matrices per goal pair and a cache of collision verdicts per move; every search method,
@@ -23,6 +25,7 @@ import numpy as np
 from armtable.planners.cell.collision import CellBoxes, configurations_collide
 from armtable.planners.cell.model import Cell
 from armtable.planners.cell.moves import check_collision_mode, moves_collide_in_mode
+from armtable.planners.cell.timing import check_time_model, move_time
 from armtable.planners.problem.candidates import FINE_STEP, CandidateSet, goal_candidates, table_angles
 from armtable.planners.problem.instance import Instance
 
@@ -47,9 +50,16 @@ VIA = -2
 SPIN_STEP: float = float(np.deg2rad(90.0))
 
 
-def move_cost(q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray) -> np.ndarray:
-    """Eq. (3): ``max_j |q_a - q_b| / v_max`` (s) over the last axis; shapes broadcast."""
-    return np.max(np.abs(np.asarray(q_a) - np.asarray(q_b)) / max_speed, axis=-1)
+def move_cost(
+    q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray, max_acceleration: np.ndarray | None = None,
+    time_model: str = "velocity",
+) -> np.ndarray:
+    """Time (s) of the straight moves ``q_a -> q_b`` (``(..., 7)``, shapes broadcast) under ``time_model``.
+
+    ``"velocity"``: eq. (3), ``max_j |q_a - q_b| / v_max``; ``"trapezoid"`` needs ``max_acceleration``
+    (rad/s^2, ``(7,)``). :func:`armtable.planners.cell.timing.move_time` does the work.
+    """
+    return move_time(np.asarray(q_a) - np.asarray(q_b), max_speed, max_acceleration, time_model)
 
 
 @dataclass
@@ -84,7 +94,9 @@ class SearchGraph:
     time, the one a single-branch search keeps). Goals flagged in ``free_spin`` also get their
     configurations turned about the approach axis in steps of ``spin_step`` (rad), as extra
     redundancy. A move's verdict follows ``collision`` (``"sampled"`` or ``"certified"``) and
-    ``margin`` (m, certified only): :mod:`armtable.planners.cell.moves`.
+    ``margin`` (m, certified only): :mod:`armtable.planners.cell.moves`. A move's time (the edge
+    weights, the branch ranks) follows ``time_model`` (:mod:`armtable.planners.cell.timing`), so a
+    graph serves one time model only.
     """
 
     cell: Cell
@@ -94,6 +106,7 @@ class SearchGraph:
     spin_step: float = SPIN_STEP
     collision: str = "certified"
     margin: float = 0.0
+    time_model: str = "velocity"
     q: list[np.ndarray] = field(init=False)
     via_q: np.ndarray = field(init=False)
     angle_index: list[np.ndarray] = field(init=False)
@@ -106,9 +119,9 @@ class SearchGraph:
 
     def __post_init__(self) -> None:
         check_collision_mode(self.collision, self.margin)
+        check_time_model(self.time_model)
         self.home = np.asarray(self.home, dtype=float)
         self._boxes = CellBoxes.of(self.cell)
-        speed = self.cell.max_speed
         self.q, self.angle_index, self.branch_rank = [], [], []
         cand = self.candidates
         free = np.zeros(cand.n_goals, dtype=bool) if self.free_spin is None else np.asarray(self.free_spin, bool)
@@ -117,7 +130,7 @@ class SearchGraph:
             q = cand.q[g, a_idx, slot]
             if free[g]:
                 q, a_idx = self._spin_variants(q, a_idx)
-            cost_home = move_cost(q, self.home, speed)
+            cost_home = self.move_time(q, self.home)
             rank = np.empty(len(q), dtype=int)
             for a in np.unique(a_idx):
                 members = np.flatnonzero(a_idx == a)
@@ -157,7 +170,17 @@ class SearchGraph:
 
     @property
     def max_speed(self) -> np.ndarray:
+        """``(7,)`` joint speed limits (rad/s), table first."""
         return self.cell.max_speed
+
+    @property
+    def max_acceleration(self) -> np.ndarray:
+        """``(7,)`` joint acceleration limits (rad/s^2), table first."""
+        return self.cell.max_acceleration
+
+    def move_time(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        """Time (s) of the straight moves ``q_a -> q_b`` (``(..., 7)``, broadcast) under the graph's time model."""
+        return move_cost(q_a, q_b, self.cell.max_speed, self.cell.max_acceleration, self.time_model)
 
     def vertices(self, goal: int) -> np.ndarray:
         """``(V, 7)`` configurations of ``goal`` (``HOME``: the home configuration; ``VIA``: via points)."""
@@ -182,9 +205,7 @@ class SearchGraph:
         """``(V_a, V_b)`` move times between all vertices of two goals (cached)."""
         key = (goal_a, goal_b)
         if key not in self._costs:
-            self._costs[key] = move_cost(
-                self.vertices(goal_a)[:, None, :], self.vertices(goal_b)[None, :, :], self.max_speed
-            )
+            self._costs[key] = self.move_time(self.vertices(goal_a)[:, None, :], self.vertices(goal_b)[None, :, :])
         return self._costs[key]
 
     def state(self, goal_a: int, goal_b: int) -> np.ndarray:
@@ -274,25 +295,27 @@ def layer_stages(order: Sequence[int], selections: Sequence[np.ndarray]) -> tupl
 def finish_path(graph: SearchGraph, goals: list[int], chosen: list[int], rounds: int) -> SearchResult:
     """The result of a search that chose vertex ``chosen[s]`` at every stage ``goals[s]``."""
     path = graph.path_of(goals, chosen)
-    working_time = float(np.sum(move_cost(path[:-1], path[1:], graph.max_speed)))
+    working_time = float(np.sum(graph.move_time(path[:-1], path[1:])))
     return SearchResult(path=path, vertices=chosen[1:-1], working_time=working_time, lazy_rounds=rounds)
 
 
 def build_graph(
     instance: Instance, step: float = FINE_STEP, spin_step: float = SPIN_STEP, *, collision: str = "certified",
-    margin: float = 0.0,
+    margin: float = 0.0, time_model: str = "velocity",
 ) -> SearchGraph:
     """The search graph of ``instance``: every candidate on the table grid ``step`` (rad).
 
     IK of every goal at every table angle, the static collision filter, and the vertex layout;
     the one builder that methods, bounds, envs and agents use. ``build_time`` (s) records what it
     cost, so a method given a prebuilt graph still counts it in its calc time. ``collision`` and
-    ``margin`` (m) define a collision-free move (:mod:`armtable.planners.cell.moves`).
+    ``margin`` (m) define a collision-free move (:mod:`armtable.planners.cell.moves`);
+    ``time_model`` a move's time (:mod:`armtable.planners.cell.timing`).
     """
     clock = time.perf_counter()
     cell = instance.cell
     angles = table_angles(cell.table.lower, cell.table.upper, step)
     candidates = goal_candidates(cell, instance.goal_poses(), angles)
-    graph = SearchGraph(cell, np.asarray(instance.home), candidates, instance.free_spin(), spin_step, collision, margin)
+    graph = SearchGraph(cell, np.asarray(instance.home), candidates, instance.free_spin(), spin_step, collision, margin,
+                        time_model)  # fmt: skip
     graph.build_time = time.perf_counter() - clock
     return graph

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from armtable.planners.search.graph import HOME, SearchGraph, SearchResult, finish_path, layer_stages, move_cost
+from armtable.planners.search.graph import HOME, SearchGraph, SearchResult, finish_path, layer_stages
 
 __all__ = ["first_free", "greedy_move", "greedy_search"]
 
@@ -121,7 +121,7 @@ def greedy_move(
         sizes = [len(graph.vertices(g)) for g in todo]
         cand_goal = np.repeat(todo, sizes)
         cand_vertex = np.concatenate([np.arange(n) for n in sizes])
-        times = np.concatenate([move_cost(q, graph.vertices(g), graph.max_speed) for g in todo])
+        times = np.concatenate([graph.move_time(q, graph.vertices(g)) for g in todo])
         rank = np.argsort(times, kind="stable")  # stable: ties by goal, then vertex (the concatenation's order)
         k, _ = first_free(graph, source, cand_goal[rank], cand_vertex[rank], home_check=len(todo) == 1, batch=batch)
         if k < 0:

@@ -15,10 +15,16 @@ __all__ = ["goal_distance_matrix"]
 
 
 @njit(cache=True, parallel=True)
-def _min_chebyshev(points, offsets):
-    """``(G, G)`` min over point pairs of the Chebyshev distance between groups ``g`` and ``h``.
+def _min_move_time(by_speed, by_accel, offsets, trapezoid):
+    """``(G, G)`` min over point pairs of groups ``g`` and ``h`` of the move time (s).
 
-    ``points`` (P, 7) are stacked group by group; group g is ``points[offsets[g]:offsets[g+1]]``.
+    ``by_speed`` (P, 7) are the points divided by the joint speeds, ``by_accel`` by the joint
+    accelerations (read only if ``trapezoid``), stacked group by group: group g is
+    ``points[offsets[g]:offsets[g+1]]``. A pair's ``u`` and ``w`` are its Chebyshev distances in
+    the two scalings; its time is ``u`` (eq. 3) or, for the trapezoid, ``m + w / m`` with
+    ``m = max(u, sqrt(w))`` (:mod:`armtable.planners.cell.timing`). ``u`` (and ``2 sqrt(w)``)
+    bound the time from below while the joints are summed up, so a pair stops as soon as it
+    cannot beat the best.
     """
     n_groups = offsets.shape[0] - 1
     out = np.full((n_groups, n_groups), np.inf)
@@ -27,15 +33,18 @@ def _min_chebyshev(points, offsets):
             best = np.inf
             for i in range(offsets[g], offsets[g + 1]):
                 for j in range(offsets[h], offsets[h + 1]):
-                    d = 0.0
-                    for k in range(points.shape[1]):
-                        x = abs(points[i, k] - points[j, k])
-                        if x > d:
-                            d = x
-                            if d >= best:
-                                break
-                    if d < best:
-                        best = d
+                    u, w, beaten = 0.0, 0.0, False
+                    for k in range(by_speed.shape[1]):
+                        u = max(u, abs(by_speed[i, k] - by_speed[j, k]))
+                        if trapezoid:
+                            w = max(w, abs(by_accel[i, k] - by_accel[j, k]))
+                        if (max(u, 2.0 * np.sqrt(w)) if trapezoid else u) >= best:
+                            beaten = True
+                            break
+                    if beaten:
+                        continue
+                    m = max(u, np.sqrt(w))
+                    best = m + w / m if (trapezoid and m > 0) else u
             out[g, h] = best
     for g in range(n_groups):
         out[g, g] = 0.0
@@ -47,10 +56,14 @@ def _min_chebyshev(points, offsets):
 def goal_distance_matrix(graph: SearchGraph) -> np.ndarray:
     """``(N + 1, N + 1)`` cheapest move time (s) between any vertices; node 0 is home.
 
-    ``m[a, b] = min_{u in a, v in b} max_j |u_j - v_j| / v_max_j``; inf where a goal has no
-    candidate configuration.
+    ``m[a, b] = min_{u in a, v in b} c(u, v)`` with ``c`` the graph's move time (eq. 3,
+    ``max_j |u_j - v_j| / v_max_j``, for the velocity model; :meth:`SearchGraph.move_time`);
+    inf where a goal has no candidate configuration.
     """
     groups = [graph.home[None], *graph.q]
-    scaled = np.concatenate(groups) / graph.max_speed
+    points = np.concatenate(groups)
     offsets = np.concatenate([[0], np.cumsum([len(g) for g in groups])]).astype(np.int64)
-    return _min_chebyshev(np.ascontiguousarray(scaled), offsets)
+    by_speed = np.ascontiguousarray(points / graph.max_speed)
+    trapezoid = graph.time_model == "trapezoid"
+    by_accel = np.ascontiguousarray(points / graph.max_acceleration) if trapezoid else by_speed
+    return _min_move_time(by_speed, by_accel, offsets, trapezoid)

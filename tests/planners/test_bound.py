@@ -26,11 +26,13 @@ def test_held_karp_never_above_the_optimal_tour(seed):
     assert bound >= held_karp_bound(m, iterations=1) - 1e-12
 
 
-def test_bound_below_every_order_with_dm_and_matrix_is_a_min():
+@pytest.mark.parametrize("time_model", ["velocity", "trapezoid"])
+def test_bound_below_every_order_with_dm_and_matrix_is_a_min(time_model):
     inst = random_instance(4, np.random.default_rng(21), faces=("top", "top", "+x", "+x"))
     cell = inst.cell
     angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(30))
-    graph = SearchGraph(cell, np.asarray(inst.home), goal_candidates(cell, inst.goal_poses(), angles))
+    candidates = goal_candidates(cell, inst.goal_poses(), angles)
+    graph = SearchGraph(cell, np.asarray(inst.home), candidates, time_model=time_model)
     bound = lower_bound(graph)
     best = min(
         dijkstra_search(graph, list(order), [graph.select(g) for g in order]).working_time
@@ -41,8 +43,10 @@ def test_bound_below_every_order_with_dm_and_matrix_is_a_min():
     assert bound.gap(best) >= 0
     # Each entry is the cheapest move between the two goals' configurations (brute force).
     m = goal_distance_matrix(graph)
-    a, b = graph.vertices(1), graph.vertices(3)
-    assert m[2, 4] == pytest.approx(move_cost(a[:, None], b[None], graph.max_speed).min())
+    groups = [graph.home[None], *graph.q]
+    for i, j in itertools.combinations(range(len(groups)), 2):
+        times = move_cost(groups[i][:, None], groups[j][None], cell.max_speed, cell.max_acceleration, time_model)
+        assert m[i, j] == pytest.approx(times.min(), rel=1e-12)
     np.testing.assert_allclose(m, m.T)
 
 

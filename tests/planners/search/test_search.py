@@ -5,15 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from armtable.planners.cell.timing import move_time
 from armtable.planners.problem.candidates import goal_candidates, table_angles
 from armtable.planners.problem.generator import random_instance
 from armtable.planners.search import HOME, SearchGraph, dijkstra_search, greedy_search, move_cost
 
 
-def make_graph(instance, step_deg: float) -> SearchGraph:
+def make_graph(instance, step_deg: float, time_model: str = "velocity") -> SearchGraph:
     cell = instance.cell
     angles = table_angles(cell.table.lower, cell.table.upper, np.deg2rad(step_deg))
-    return SearchGraph(cell, np.asarray(instance.home), goal_candidates(cell, instance.goal_poses(), angles))
+    candidates = goal_candidates(cell, instance.goal_poses(), angles)
+    return SearchGraph(cell, np.asarray(instance.home), candidates, time_model=time_model)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +29,10 @@ def small():
 
 
 def brute_force(graph: SearchGraph, order, selections) -> float:
-    """Minimum T over every combination of vertices (the full tensor), with every move checked."""
+    """Minimum T over every combination of vertices (the full tensor), with every move checked.
+
+    Move times come from the vertices and the time model directly, not from the graph's cost matrices.
+    """
     goals = [HOME, *order, HOME]
     sel = [np.zeros(1, dtype=int), *selections, np.zeros(1, dtype=int)]
     n = len(goals)
@@ -35,28 +40,36 @@ def brute_force(graph: SearchGraph, order, selections) -> float:
     for s in range(n - 1):
         ii, jj = np.meshgrid(sel[s], sel[s + 1], indexing="ij")
         hit = graph.collides(goals[s], ii.ravel(), goals[s + 1], jj.ravel()).reshape(ii.shape)
-        w = np.where(hit, np.inf, graph.cost_matrix(goals[s], goals[s + 1])[np.ix_(sel[s], sel[s + 1])])
+        qa, qb = graph.vertices(goals[s])[sel[s]], graph.vertices(goals[s + 1])[sel[s + 1]]
+        times = move_time(qa[:, None] - qb[None], graph.max_speed, graph.max_acceleration, graph.time_model)
+        w = np.where(hit, np.inf, times)
         shape = [1] * n
         shape[s], shape[s + 1] = w.shape
         total = total + w.reshape(shape)
     return float(total.min())
 
 
-@pytest.mark.parametrize("n_goals,one_branch,step", [(2, False, 30), (3, False, 30), (2, True, 5), (4, False, 45)])
-def test_dm_equals_brute_force(tiny, n_goals, one_branch, step):
-    graph = make_graph(tiny, step)
+@pytest.mark.parametrize(
+    "n_goals,one_branch,step,time_model",
+    [(2, False, 30, "velocity"), (3, False, 30, "velocity"), (2, True, 5, "velocity"), (4, False, 45, "velocity"),
+     (3, False, 30, "trapezoid"), (4, False, 45, "trapezoid")],
+)  # fmt: skip
+def test_dm_equals_brute_force(tiny, n_goals, one_branch, step, time_model):
+    graph = make_graph(tiny, step, time_model)
     order = list(range(n_goals))
     sel = [graph.select(g, one_branch=one_branch) for g in order]
     assert all(len(s) > 1 for s in sel)
     expected = brute_force(graph, order, sel)
-    fresh = make_graph(tiny, step)  # no verdicts cached: DM must find them lazily
+    fresh = make_graph(tiny, step, time_model)  # no verdicts cached: DM must find them lazily
     result = dijkstra_search(fresh, order, sel)
     assert np.isfinite(expected)
     assert result.working_time == pytest.approx(expected, rel=1e-12)
     # The returned path is what it claims: its T, its vertices, collision-free edges.
     path = result.path
     assert path.shape == (n_goals + 2, 7)
-    assert result.working_time == pytest.approx(np.sum(move_cost(path[:-1], path[1:], fresh.max_speed)))
+    cell = tiny.cell
+    timed = move_cost(path[:-1], path[1:], cell.max_speed, cell.max_acceleration, time_model)
+    assert result.working_time == pytest.approx(np.sum(timed))
     goals = [HOME, *order, HOME]
     verts = [0, *result.vertices, 0]
     for s in range(len(goals) - 1):
