@@ -31,6 +31,7 @@ from armtable.envs.reward import failure_penalty
 from armtable.envs.types import EpisodeState, ObservationBounds
 from armtable.envs.viewer import CellViewer
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.problem.instance import Instance
 from armtable.planners.solution import Solution
 from armtable.planners.verify import path_working_time
@@ -84,8 +85,10 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         checks: str = "eager",
         verdict_cache: str | os.PathLike[str] | None = None,
         oracles: OraclePool | None = None,
+        time_model: str = "velocity",
     ) -> None:
         check_collision_mode(collision, margin)
+        self.time_model = check_time_model(time_model)
         if checks not in CHECKS:
             raise ValueError(f"checks must be one of {CHECKS}, got {checks!r}")
         self.collision, self.margin, self.checks = collision, float(margin), checks
@@ -101,12 +104,15 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         self.viewer = viewer or CellViewer()
         self.render_mode = render_mode
         if oracles is None:
-            oracles = OraclePool(oracle_cache, collision=collision, margin=margin, verdict_cache=verdict_cache)
+            oracles = OraclePool(oracle_cache, collision=collision, margin=margin, verdict_cache=verdict_cache,
+                                 time_model=time_model)  # fmt: skip
         elif (oracles.collision, oracles.margin) != (self.collision, self.margin):
             raise ValueError("the shared oracle pool checks moves another way (collision/margin) than this env")
+        elif oracles.time_model != self.time_model:
+            raise ValueError("the shared oracle pool times moves another way (time_model) than this env")
         self.oracles = oracles
         self.oracle_cache = oracles.capacity
-        self.bounds = ObservationBounds.of(self.generator.cell)
+        self.bounds = ObservationBounds.of(self.generator.cell, time_model)
         self._state: EpisodeState | None = None
         self._oracle: Oracle | None = None
         self._solution_path: np.ndarray | None = None
@@ -209,12 +215,12 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
         mask = self._mask()
         if a is None or not 0 <= a < len(mask) or not mask[a]:
             state.fail("invalid_action")
-            reward = -failure_penalty(state.instance, self.penalty)
+            reward = -failure_penalty(state.instance, self.penalty, self.time_model)
         else:
             reward = self._apply(a)
             if not state.done and not self._mask().any():
                 state.fail("dead_end")
-                reward = -failure_penalty(state.instance, self.penalty)
+                reward = -failure_penalty(state.instance, self.penalty, self.time_model)
         if self.render_mode == "human":
             self.render()
         return self._observation(), float(reward), state.done, False, self._info()
@@ -278,9 +284,10 @@ class ArmTableEnv(gym.Env[dict[str, np.ndarray], np.int64]):
             method=f"env:{self.env_id}",
             order=list(st.order),
             path=path,
-            working_time=path_working_time(st.instance, path),
+            working_time=path_working_time(st.instance, path, self.time_model),
             calc_time=time.perf_counter() - st.started,
-            settings={"env": self.env_id, "collision": self.collision, "margin": self.margin, **self._settings()},
+            settings={"env": self.env_id, "collision": self.collision, "margin": self.margin,
+                      "time_model": self.time_model, **self._settings()},
             stats={"steps": len(st.order), "placement_working_time_s": st.elapsed},
         )
         return solution.to_dict()

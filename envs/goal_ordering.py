@@ -13,7 +13,6 @@ from armtable.envs.generator import InstanceGenerator
 from armtable.envs.oracle import OraclePool
 from armtable.envs.reward import RewardFn, make_reward
 from armtable.envs.viewer import CellViewer
-from armtable.planners.search import move_cost
 
 __all__ = ["GoalOrderingEnv", "check_best_first", "greedy_move_action"]
 
@@ -116,6 +115,9 @@ class GoalOrderingEnv(ArmTableEnv):
       placement: ``"certified"`` (every configuration of the move; the default) or ``"sampled"``
       (1-degree samples, the paper's); ``margin`` (m): certified clearance of every link but the
       tool (:mod:`armtable.planners.cell.moves`).
+    - ``time_model``: how long a move takes, for the rewards, the move times and the
+      placement: ``"velocity"`` (eq. 3, the default) or ``"trapezoid"`` (joint accelerations of
+      the cell, :mod:`armtable.planners.cell.timing`); the solutions record it.
 
     ## Version History
 
@@ -158,6 +160,7 @@ class GoalOrderingEnv(ArmTableEnv):
         checks: str = "eager",
         verdict_cache: str | os.PathLike[str] | None = None,
         oracles: OraclePool | None = None,
+        time_model: str = "velocity",
         check_quickest: bool = False,
     ) -> None:
         if check_quickest and checks != "lazy":
@@ -175,6 +178,7 @@ class GoalOrderingEnv(ArmTableEnv):
             checks=checks,
             verdict_cache=verdict_cache,
             oracles=oracles,
+            time_model=time_model,
         )
         self.env_id = "armtable/GoalOrdering-v1" if checks == "lazy" else "armtable/GoalOrdering-v0"
         self.reward_fn = make_reward(reward)
@@ -252,7 +256,7 @@ class GoalOrderingEnv(ArmTableEnv):
         st.advance(action, vertex, q, t)
         self._tried = {}  # a new position: nothing checked from here yet
         if st.visited.all():
-            st.go_home(float(move_cost(q, np.asarray(st.instance.home), st.instance.cell.max_speed)))
+            st.go_home(float(oracle.graph.move_time(q, np.asarray(st.instance.home))))
             reward, path = self.reward_fn.completion(st, oracle)
             self._complete(path)
         else:

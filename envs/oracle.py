@@ -33,8 +33,9 @@ import numba
 import numpy as np
 
 from armtable.planners.cell.kinematics import object_from_tcp
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.problem.instance import FACES, Instance
-from armtable.planners.search import HOME, SearchResult, build_graph, dijkstra_search, move_cost
+from armtable.planners.search import HOME, SearchResult, build_graph, dijkstra_search
 from armtable.planners.search.verdicts import VerdictStore, verdict_key
 
 __all__ = ["Oracle", "OraclePool", "numba_threads"]
@@ -69,15 +70,17 @@ class Oracle:
             cores: 1 thread 1.5-8x faster per step, 2x for DM). Parallelism belongs across
             envs (vector envs). None keeps numba's setting.
         collision, margin: what a collision-free move is (:func:`armtable.planners.search.build_graph`).
+        time_model: how long a move takes (:mod:`armtable.planners.cell.timing`); every time the
+            oracle answers is under it.
         store: where the graph's verdicts persist (loaded now, written by :meth:`save`); None: nowhere.
     """
 
     def __init__(
         self, instance: Instance, *, batch: int = 8, threads: int | None = 1, collision: str = "certified",
-        margin: float = 0.0, store: VerdictStore | None = None,
+        margin: float = 0.0, time_model: str = "velocity", store: VerdictStore | None = None,
     ) -> None:
         self.instance = instance
-        self.graph = build_graph(instance, collision=collision, margin=margin)
+        self.graph = build_graph(instance, collision=collision, margin=margin, time_model=time_model)
         self.store = store
         self._key = verdict_key(instance, self.graph) if store is not None else ""
         self.loaded = store.load(self.graph, self._key) if store is not None else 0
@@ -86,7 +89,6 @@ class Oracle:
         self.batch = batch
         self.threads = threads
         self.queries = 0
-        self._speed = instance.cell.max_speed
         self._nearest: dict[tuple[int, int, int, bool], tuple[int, float]] = {}
         self._free: dict[tuple[int, int, int, bool, int], np.ndarray] = {}
         self._exact: dict[tuple[int, ...], SearchResult] = {}
@@ -96,7 +98,7 @@ class Oracle:
         self._tcp: dict[tuple[int, int], np.ndarray] = {}
         self._orders: dict[Callable[[Instance], Sequence[int]], np.ndarray] = {}
         self._lower: dict[tuple[int, int], np.ndarray] = {}
-        self._all_scaled: np.ndarray | None = None  # lower_bound's vertices of every goal, built on first use
+        self._all_q: np.ndarray | None = None  # lower_bound's vertices of every goal, built on first use
 
     def save(self) -> bool:
         """Write the graph's verdicts to the store if any were computed since the last save."""
@@ -115,8 +117,8 @@ class Oracle:
         return self.graph.vertices(goal)[vertex]
 
     def move_times(self, source: tuple[int, int], goal: int) -> np.ndarray:
-        """``(V,)`` eq. (3) move times from vertex ``source = (goal, vertex)`` to every vertex of ``goal``."""
-        return move_cost(self.configuration(*source), self.graph.vertices(goal), self._speed)
+        """``(V,)`` move times (s, the graph's time model) from ``source = (goal, vertex)`` to ``goal``'s vertices."""
+        return self.graph.move_time(self.configuration(*source), self.graph.vertices(goal))
 
     def tcp_in_object(self, source: tuple[int, int]) -> np.ndarray:
         """``(3,)`` TCP position at vertex ``source = (goal, vertex)`` in the workpiece frame (m), cached."""
@@ -168,7 +170,7 @@ class Oracle:
             qa, qb = self.graph.vertices(goal), self.graph.vertices(next_goal)
             out = np.empty(len(qa))
             for lo in range(0, len(qa), 64):  # bounded temporaries: (64, V_b, 7)
-                out[lo : lo + 64] = move_cost(qa[lo : lo + 64, None], qb[None], self._speed).min(axis=1)
+                out[lo : lo + 64] = self.graph.move_time(qa[lo : lo + 64, None], qb[None]).min(axis=1)
             self._next_min[key] = out
         return self._next_min[key]
 
@@ -186,14 +188,14 @@ class Oracle:
         check is made. Cached per source (do not modify the array).
         """
         if source not in self._lower:
-            if self._all_scaled is None:  # every vertex of every goal, in seconds of each joint
+            if self._all_q is None:  # every vertex of every goal
                 counts = np.array([len(self.graph.vertices(g)) for g in range(self.n_goals)])
-                self._all_scaled = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)]) / self._speed
+                self._all_q = np.concatenate([self.graph.vertices(g) for g in range(self.n_goals)])
                 self._reached = counts > 0  # a goal with no candidate configuration has no move: inf
                 self._starts = (np.cumsum(counts) - counts)[self._reached]
             bound = np.full(self.n_goals, np.inf)
-            if len(self._all_scaled):
-                times = np.abs(self._all_scaled - self.configuration(*source) / self._speed).max(axis=1)
+            if len(self._all_q):
+                times = self.graph.move_time(self._all_q, self.configuration(*source))
                 bound[self._reached] = np.minimum.reduceat(times, self._starts)
             self._remember(self._lower, source, bound)
         return self._lower[source]
@@ -315,6 +317,7 @@ class OraclePool:
     Args:
         capacity: oracles kept (>= 1).
         collision, margin: what a collision-free move is, for every oracle.
+        time_model: how long a move takes, for every oracle (:mod:`armtable.planners.cell.timing`).
         verdict_cache: a folder where each instance's collision verdicts persist (across
             episodes, processes and runs; see :class:`armtable.planners.search.verdicts.VerdictStore`),
             or None. Verdicts are written when an oracle leaves the pool and on :meth:`save`.
@@ -322,11 +325,12 @@ class OraclePool:
 
     def __init__(
         self, capacity: int = 64, *, collision: str = "certified", margin: float = 0.0,
-        verdict_cache: str | os.PathLike[str] | None = None,
+        verdict_cache: str | os.PathLike[str] | None = None, time_model: str = "velocity",
     ) -> None:  # fmt: skip
         if capacity < 1:
             raise ValueError(f"oracle_cache must be >= 1, got {capacity}")
         self.capacity, self.collision, self.margin = int(capacity), collision, float(margin)
+        self.time_model = check_time_model(time_model)
         self.store = VerdictStore(verdict_cache) if verdict_cache is not None else None
         self._oracles: OrderedDict[Instance, Oracle] = OrderedDict()
 
@@ -337,7 +341,8 @@ class OraclePool:
         """The oracle of ``instance`` (built on first use, with its stored verdicts)."""
         oracle = self._oracles.get(instance)
         if oracle is None:
-            oracle = Oracle(instance, collision=self.collision, margin=self.margin, store=self.store)
+            oracle = Oracle(instance, collision=self.collision, margin=self.margin, time_model=self.time_model,
+                            store=self.store)  # fmt: skip
             self._oracles[instance] = oracle
             while len(self._oracles) > self.capacity:
                 _, evicted = self._oracles.popitem(last=False)

@@ -1,6 +1,7 @@
 """Rewards of the armtable envs: minus working time, per move or for the whole cycle.
 
-All rewards are minus seconds of working time T (eq. 1 with eq. 3 of the paper). A step that
+All rewards are minus seconds of working time T (eq. 1 with eq. 3 of the paper, or with the
+trapezoid move time under ``time_model="trapezoid"``: :mod:`armtable.planners.cell.timing`). A step that
 ends an episode without a cycle (an action the mask forbids, or a dead end: a state from which
 the oracle can reach no remaining goal without collision) gets ``-penalty`` instead of its own
 reward; see :func:`failure_penalty`.
@@ -19,18 +20,18 @@ from armtable.planners.problem.instance import Instance
 __all__ = ["REWARDS", "ExactReward", "GreedyReward", "RewardFn", "failure_penalty", "make_reward"]
 
 
-def failure_penalty(instance: Instance, penalty: float | None = None) -> float:
+def failure_penalty(instance: Instance, penalty: float | None = None, time_model: str = "velocity") -> float:
     """The reward of a failing step is ``-failure_penalty`` (s).
 
     ``penalty`` if given, else ``(N + 1) * t_max`` with ``t_max`` the longest single move of the
-    cell: no cycle of N + 1 moves takes longer, so from any state finishing the episode pays
-    more than failing.
+    cell under ``time_model``: no cycle of N + 1 moves takes longer, so from any state finishing
+    the episode pays more than failing.
     """
     if penalty is not None:
         if not penalty >= 0:
             raise ValueError(f"penalty must be >= 0, got {penalty}")
         return float(penalty)
-    return (instance.n_goals + 1) * max_move_time(instance.cell)
+    return (instance.n_goals + 1) * max_move_time(instance.cell, time_model)
 
 
 class RewardFn(abc.ABC):

@@ -16,7 +16,7 @@ from armtable.envs.oracle import OraclePool
 from armtable.envs.viewer import CellViewer
 from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.candidates import table_angles
-from armtable.planners.search import HOME, move_cost
+from armtable.planners.search import HOME
 
 __all__ = ["TableAngleEnv"]
 
@@ -91,7 +91,7 @@ class TableAngleEnv(ArmTableEnv):
     - ``max_branches``: K, the IK branches offered per table angle (default 8; the paper's
       cell has at most 12 to 18 at an angle, 95 % of them ranked below 8).
     - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``, ``collision``,
-      ``margin``: as GoalOrdering-v0.
+      ``margin``, ``time_model``: as GoalOrdering-v0.
 
     ## Version History
 
@@ -138,6 +138,7 @@ class TableAngleEnv(ArmTableEnv):
         checks: str = "eager",
         verdict_cache: str | os.PathLike[str] | None = None,
         oracles: OraclePool | None = None,
+        time_model: str = "velocity",
     ) -> None:
         super().__init__(
             generator=generator,
@@ -151,6 +152,7 @@ class TableAngleEnv(ArmTableEnv):
             checks=checks,
             verdict_cache=verdict_cache,
             oracles=oracles,
+            time_model=time_model,
         )
         self.env_id = "armtable/TableAngle-v1" if checks == "lazy" else "armtable/TableAngle-v0"
         self._tried: set[int] = set()  # lazy: slots found blocked at this position
@@ -231,7 +233,7 @@ class TableAngleEnv(ArmTableEnv):
 
     def _apply(self, action: int) -> float:
         st = self.state
-        speed, home = st.instance.cell.max_speed, np.asarray(st.instance.home)
+        home, timed = np.asarray(st.instance.home), self.oracle.graph.move_time
         goal, vertex = int(self.order[len(st.order)]), int(self._slot_vertex[action])
         last = len(st.order) == st.n_goals - 1
         if self.checks == "lazy" and not self.oracle.reaches(st.position, goal, vertex, home_check=last):
@@ -241,11 +243,11 @@ class TableAngleEnv(ArmTableEnv):
             return 0.0
         self._tried = set()
         q = self.oracle.configuration(goal, vertex)
-        t = float(move_cost(st.configuration, q, speed))
+        t = float(timed(st.configuration, q))
         st.advance(goal, vertex, q, t)
         reward = -t
         if st.visited.all():
-            t_home = float(move_cost(q, home, speed))
+            t_home = float(timed(q, home))
             st.go_home(t_home)
             self._complete(np.array(st.path))
             reward -= t_home

@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from armtable.planners.cell.model import Cell
+from armtable.planners.cell.timing import move_time
 from armtable.planners.problem.instance import FACES, Instance
 from armtable.planners.search import HOME
 
@@ -25,9 +26,13 @@ N_FACES: int = len(FACES)
 POSITION_BOUND: float = 3.0
 
 
-def max_move_time(cell: Cell) -> float:
-    """The longest single move of ``cell`` (s): ``max_j (upper_j - lower_j) / v_max_j`` (eq. 3)."""
-    return float(np.max((cell.upper - cell.lower) / cell.max_speed))
+def max_move_time(cell: Cell, time_model: str = "velocity") -> float:
+    """The longest single move of ``cell`` (s): every joint across its whole range, under ``time_model``.
+
+    ``max_j (upper_j - lower_j) / v_max_j`` for eq. (3); a move's time grows with every joint's
+    travel (:mod:`armtable.planners.cell.timing`), so no move takes longer.
+    """
+    return float(move_time(cell.upper - cell.lower, cell.max_speed, cell.max_acceleration, time_model))
 
 
 @dataclass(frozen=True)
@@ -44,8 +49,9 @@ class ObservationBounds:
     position: float = POSITION_BOUND
 
     @staticmethod
-    def of(cell: Cell) -> ObservationBounds:
-        return ObservationBounds(cell.lower.copy(), cell.upper.copy(), max_move_time(cell))
+    def of(cell: Cell, time_model: str = "velocity") -> ObservationBounds:
+        """The bounds of ``cell``, its longest move timed under ``time_model``."""
+        return ObservationBounds(cell.lower.copy(), cell.upper.copy(), max_move_time(cell, time_model))
 
     def box(self, low: float | np.ndarray, high: float | np.ndarray, shape: tuple[int, ...]) -> spaces.Box:
         """A float32 box of ``shape`` between ``low`` and ``high`` (broadcast)."""

@@ -60,6 +60,7 @@ def _vector(env_class: str, num_envs: int, kwargs: dict[str, Any]) -> ArmTableVe
         kwargs["oracles"] = OraclePool(
             kwargs.pop("oracle_cache", 64), collision=kwargs.get("collision", "certified"),
             margin=kwargs.get("margin", 0.0), verdict_cache=kwargs.pop("verdict_cache", None),
+            time_model=kwargs.get("time_model", "velocity"),
         )  # fmt: skip
     make = gym.envs.registration.load_env_creator(env_class)
     steps = kwargs.pop("max_episode_steps", None)

@@ -21,7 +21,7 @@ import numpy as np
 from armtable.planners.cell.collision import Boxes, CellBoxes
 from armtable.planners.cell.model import Cell
 from armtable.planners.problem.instance import Instance
-from armtable.planners.search import move_cost
+from armtable.planners.verify import path_move_times, solution_time_model
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -213,7 +213,7 @@ def solution_frames(
     if path.ndim != 2 or path.shape[1] != 7 or len(path) < 2 or len(at_goal) != len(order):
         raise ValueError(f"solution path must be (R >= 2, 7) with one at_goal row per goal, got {path.shape}")
     goal_at_row = dict(zip(at_goal, order, strict=True))
-    times = move_cost(path[:-1], path[1:], instance.cell.max_speed)
+    times = path_move_times(instance, path, solution_time_model(solution))
     visited = np.zeros(instance.n_goals, dtype=bool)
     current: int | None = None
     frames, clock = [], 0.0
