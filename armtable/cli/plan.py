@@ -1,4 +1,4 @@
-"""``armtable generate``, ``urdf``, ``info``, ``solve``, ``bound``, ``verify`` and ``animate``.
+"""``armtable generate``, ``urdf``, ``info``, ``solve``, ``bound``, ``verify``, ``trajectory`` and ``animate``.
 
 Each handler is a thin wrapper over a library function of :mod:`armtable.planners` (and, for
 ``animate``, :mod:`armtable.envs.viewer`); heavy imports happen inside the handler that needs
@@ -15,6 +15,7 @@ from pathlib import Path
 
 from armtable.cli.args import MAX_GOALS, MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.cell.moves import MAX_MARGIN
+from armtable.planners.cell.timing import TIME_MODELS
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
 from armtable.planners.problem.generator import DEFAULT_STANDOFF, STANDOFF_RANGE, resolve_instance
 from armtable.planners.problem.instance import FACES
@@ -127,7 +128,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
-_COMMON_FIELDS = ("time_limit", "seed")
+_COMMON_FIELDS = ("time_limit", "seed", "time_model")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
 _METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin", "start_method", "start_time_limit")
 
@@ -219,22 +220,23 @@ def _cmd_bound(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
     start = time.perf_counter()
-    bound = instance_bound(instance)
+    bound = instance_bound(instance, time_model=args.time_model)
     took = time.perf_counter() - start
     print(f"{instance.name} (N={instance.n_goals}): T >= {bound.value:.4f} s "
-          f"(Held-Karp bound on the cheapest-move matrix; {took:.1f} s)")  # fmt: skip
+          f"(Held-Karp bound on the cheapest-move matrix, {args.time_model} model; {took:.1f} s)")  # fmt: skip
     if args.out:
         from armtable.planners.fileio import write_json
 
         write_json(args.out, {"format": "armtable-bound/1", "instance": instance.name, "lower_bound_s": bound.value,
-                              "method": "held_karp_cheapest_move", "calc_time_s": took})  # fmt: skip
+                              "method": "held_karp_cheapest_move", "time_model": args.time_model,
+                              "calc_time_s": took})  # fmt: skip
     return 0
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     from armtable.planners.cell.moves import check_collision_mode
     from armtable.planners.fileio import read_json
-    from armtable.planners.verify import verify_solution
+    from armtable.planners.verify import solution_time_model, verify_solution
 
     margin = 0.0 if args.margin is None else args.margin
     try:
@@ -242,23 +244,55 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise InputError("<command line>", "--margin", str(exc)) from None
     instance = resolve_instance(args.instance)
-    verdict = verify_solution(instance, read_json(args.solution), check_collisions=not args.no_collision,
+    solution = read_json(args.solution)
+    verdict = verify_solution(instance, solution, check_collisions=not args.no_collision,
                               collision=args.collision, margin=margin)  # fmt: skip
     if args.json:
         import json
 
+        try:
+            model = solution_time_model(solution)
+        except ValueError:
+            model = None
         print(json.dumps({"valid": verdict.valid, "instance": instance.name, "working_time_s": verdict.working_time,
+                          "time_model": model,
                           "collision": None if args.no_collision else args.collision, "margin_m": margin,
                           "clearance_m": [c if c == c else None for c in verdict.clearances],  # NaN: not checked
                           "errors": verdict.errors}))  # fmt: skip
         return 0 if verdict.valid else 1
     if verdict.valid:
-        print(f"valid: {instance.name}, T = {verdict.working_time:.4f} s")
+        print(f"valid: {instance.name}, T = {verdict.working_time:.4f} s ({solution_time_model(solution)} model)")
         return 0
     print(f"invalid: {len(verdict.errors)} problem(s)")
     for e in verdict.errors:
         print(f"  {e}")
     return 1
+
+
+def _cmd_trajectory(args: argparse.Namespace) -> int:
+    from armtable.planners.fileio import read_json, write_atomic
+    from armtable.planners.trajectory import sample_trajectory, trajectory_csv
+    from armtable.planners.verify import planned_collision, solution_time_model, verify_solution
+
+    if not args.period > 0:  # argparse's range check; kept for library-style calls
+        raise InputError("<command line>", "--period", f"must be > 0 s, got {args.period:g}")
+    check_output_file(args.out, "--out")
+    instance = resolve_instance(args.instance)
+    solution = read_json(args.solution)
+    collision = planned_collision(solution)
+    verdict = verify_solution(instance, solution, check_collisions=not args.no_collision, **collision)
+    if not verdict.valid:
+        raise InputError(args.solution, "", f"not a valid solution of {instance.name}: {verdict.errors[0]}")
+    model = solution_time_model(solution)
+    if model == "velocity":
+        stderr_progress("armtable: note: velocity time model (eq. 3): constant speed per move, the velocity jumps "
+                        "at every path row (infinite accelerations); plan with --time-model trapezoid for "
+                        "acceleration limits")  # fmt: skip
+    trajectory = sample_trajectory(instance, solution, args.period)
+    write_atomic(args.out, trajectory_csv(trajectory))
+    stderr_progress(f"{instance.name}: {len(trajectory.time)} samples over T = {trajectory.arrival[-1]:.4f} s "
+                    f"({model} model) -> {args.out}")  # fmt: skip
+    return 0
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
@@ -352,6 +386,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip
     so.add_argument("--margin", type=real(0.0, MAX_MARGIN),
                     help="certified: clearance (m) every arm link but the tool keeps")
+    so.add_argument("--time-model", choices=list(TIME_MODELS), default="velocity",
+                    help="move time to minimise: velocity (eq. 3, the paper's; default) or trapezoid "
+                         "(the cell's joint accelerations too)")  # fmt: skip
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")
@@ -360,6 +397,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     b = sub.add_parser("bound", help="a lower bound on the working time T of any plan of the instance")
     b.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
     b.add_argument("--out", help="also write the bound as JSON")
+    b.add_argument("--time-model", choices=list(TIME_MODELS), default="velocity",
+                   help="move time of the bound: velocity (eq. 3; default) or trapezoid")  # fmt: skip
     b.set_defaults(func=_cmd_bound)
 
     v = sub.add_parser("verify", help="check a solution independently (python-fcl collisions, FK, limits, T)")
@@ -373,6 +412,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="certified: clearance (m) every arm link but the tool must keep")
     v.add_argument("--json", action="store_true", help="print the verdict as JSON, with every move's clearance (m)")
     v.set_defaults(func=_cmd_verify)
+
+    t = sub.add_parser("trajectory", help="the solution's time-parameterised path as CSV (positions, velocities)")
+    t.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
+    t.add_argument("solution", help="solution JSON file")
+    t.add_argument("--period", type=real(0.0, 10.0, low_open=True), default=0.004,
+                   help="control period in seconds (default 0.004)")  # fmt: skip
+    t.add_argument("--no-collision", action="store_true", help="skip the collision part of the solution's check")
+    t.add_argument("--out", required=True, help="CSV file to write")
+    t.set_defaults(func=_cmd_trajectory)
 
     a = sub.add_parser("animate", help="draw the whole cycle of a solution as a GIF (arm and table moving)")
     a.add_argument("instance", help="instance JSON file or paper object name (obj1..obj6)")
