@@ -11,8 +11,9 @@ trajectory a controller can run).
 
 The samples are ``t = k * period`` for ``k = 0 .. floor(T / period)``, plus the arrival time of
 every path row (each goal's, and the end ``T``), so each goal's configuration appears exactly,
-at its time. At an arrival the velocity is the one at the end of the move just made (0 under
-the trapezoid; the constant speed under the velocity model).
+at its time (a tick within a millionth of a period of an arrival is left out). At an arrival
+the velocity is the one at the end of the move just made (0 under the trapezoid; the constant
+speed under the velocity model).
 """
 
 from __future__ import annotations
@@ -61,7 +62,9 @@ def sample_trajectory(instance: Instance, solution: dict[str, Any], period: floa
     arrival = np.concatenate([[0.0], np.cumsum(durations)])
     total = float(arrival[-1])
     ticks = np.arange(int(np.floor(total / period + 1e-9)) + 1) * period
-    times = np.unique(np.concatenate([ticks[ticks < total], arrival]))
+    # A tick within a millionth of a period of an arrival is that arrival (no near-duplicate rows).
+    gap = np.abs(ticks[:, None] - arrival[None, :]).min(axis=1)
+    times = np.unique(np.concatenate([ticks[(ticks < total) & (gap > 1e-6 * period)], arrival]))
     # Move m covers (arrival[m], arrival[m + 1]]; t = 0 belongs to the first move.
     move = np.clip(np.searchsorted(arrival, times, side="left") - 1, 0, len(durations) - 1)
     cell = instance.cell

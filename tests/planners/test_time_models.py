@@ -207,3 +207,19 @@ def test_solve_records_the_cli_model_and_a_velocity_trajectory_says_its_accelera
         k = int(np.argmin(np.abs(t - arrival[r])))
         np.testing.assert_allclose(q[k], path[r], atol=1e-12)
     assert np.all(np.abs(dq) <= inst.cell.max_speed * (1 + 1e-9))  # constant speed, within the speed limits
+
+
+def test_a_suite_sets_the_time_model_and_the_velocity_default_keeps_run_ids():
+    from armtable.experiments.plan import plan_runs
+    from armtable.experiments.suite import parse_suite
+    from armtable.planners.fileio import InputError
+
+    def suite(entry):
+        return parse_suite({"name": "t", "instances": ["obj1"], "methods": [entry]}, "t.yaml")
+
+    plain, same = plan_runs(suite("dm"))[0], plan_runs(suite({"method": "dm", "time_model": "velocity"}))[0]
+    assert plain.run_id == same.run_id and "time_model" not in plain.settings  # a default is not a setting
+    trap = plan_runs(suite({"method": "dm", "time_model": "trapezoid"}))[0]
+    assert trap.run_id != plain.run_id and trap.method_options().time_model == "trapezoid"
+    with pytest.raises(InputError, match="time_model"):
+        suite({"method": "joint", "time_model": "jerk"})
