@@ -193,3 +193,20 @@ def test_a_sigkilled_run_resumes_with_only_the_missing_evaluations(tiny, first_r
     assert _summary(out)["evaluated_this_run"] == BUDGET - done
     key = lambda r: (r["x_m"], r["y_m"], r["yaw_rad"], r["objective"], r["status"])  # noqa: E731
     assert sorted(map(key, _rows(out))) == sorted(map(key, _rows(first_run)))
+
+
+def test_the_time_model_reaches_every_evaluation(tiny, tmp_path):
+    """``--time-model trapezoid``: the best solution is planned and verified under that model, and its T is
+    the trapezoid T of its own path (above the velocity T of the same path)."""
+    from armtable.planners.verify import path_working_time
+
+    out = tmp_path / "trap"
+    assert main(_args(tiny, out, "--time-model", "trapezoid", budget=3)) == 0
+    solution = read_json(out / "best_solution.json")
+    assert solution["settings"]["time_model"] == "trapezoid"
+    best = load_instance(out / "best_instance.json")
+    path = np.asarray(solution["path"])
+    trapezoid = path_working_time(best, path, time_model="trapezoid")
+    assert solution["working_time_s"] == pytest.approx(trapezoid, rel=1e-9)
+    assert trapezoid > path_working_time(best, path)
+    assert verify_solution(best, solution, check_collisions=False).valid
