@@ -3,6 +3,9 @@
 - :class:`NearestNeighbourOrder` - the Euclidean nearest-neighbour order from home;
 - :class:`ClusteredLKHOrder` - the paper's first order: face clusters by 2-opt, LKH inside;
 - :class:`MatrixLKHOrder` - LKH on the cheapest-move matrix the pointer model is trained on;
+
+The two LKH baselines keep their names but take ``tsp="ortools"`` to solve their TSPs by OR-Tools
+routing instead (LKH-free; ``armtable evaluate --tsp ortools``).
 - :class:`GreedyMoveOrder` - ``greedy_move``: always the goal with the quickest collision-free move
   (GM's rule over goals and configurations); its own path, and its order for any placement.
 """
@@ -16,7 +19,13 @@ import numpy as np
 from armtable.agents.features import InstanceTensors, instance_tensors
 from armtable.agents.planner import Plan, Planner
 from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.ordering import matrix_tour_order, nearest_neighbour_baseline, paper_first_order
+from armtable.planners.ordering import (
+    DEFAULT_TSP,
+    check_tsp,
+    matrix_tour_order,
+    nearest_neighbour_baseline,
+    paper_first_order,
+)
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import build_graph, greedy_move
 
@@ -30,13 +39,14 @@ __all__ = [
 ]
 
 
-def expert_order(item: InstanceTensors, seed: int = 0) -> np.ndarray:
-    """LKH's closed tour on the instance's move-time matrix, as the goal order; the imitation target.
+def expert_order(item: InstanceTensors, seed: int = 0, tsp: str = DEFAULT_TSP) -> np.ndarray:
+    """LKH's (or the ``tsp`` backend's) closed tour on the instance's move-time matrix, as the goal
+    order; the imitation target.
 
     Of the tour's two directions (equally long: the matrix is symmetric) the one whose first
     move is the shorter is taken, so the target is one order, not two.
     """
-    order = matrix_tour_order(item.distance.astype(float), seed=seed)
+    order = matrix_tour_order(item.distance.astype(float), seed=seed, tsp=tsp)
     d = item.distance
     return order[::-1].copy() if len(order) > 1 and d[0, order[-1] + 1] < d[0, order[0] + 1] else order
 
@@ -55,8 +65,14 @@ class ClusteredLKHOrder(Planner):
 
     name = "clustered_lkh"
 
+    def __init__(self, tsp: str = DEFAULT_TSP) -> None:
+        self.tsp = check_tsp(tsp)
+
+    def describe(self) -> dict[str, Any]:
+        return {"planner": self.name, "tsp": self.tsp}
+
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        return Plan([int(g) for g in paper_first_order(instance, seed=seed)])
+        return Plan([int(g) for g in paper_first_order(instance, seed=seed, tsp=self.tsp)])
 
 
 class MatrixLKHOrder(Planner):
@@ -64,8 +80,14 @@ class MatrixLKHOrder(Planner):
 
     name = "matrix_lkh"
 
+    def __init__(self, tsp: str = DEFAULT_TSP) -> None:
+        self.tsp = check_tsp(tsp)
+
+    def describe(self) -> dict[str, Any]:
+        return {"planner": self.name, "tsp": self.tsp}
+
     def plan(self, instance: Instance, *, decode: str = "greedy", samples: int = 16, seed: int = 0) -> Plan:
-        return Plan([int(g) for g in expert_order(instance_tensors(instance), seed)])
+        return Plan([int(g) for g in expert_order(instance_tensors(instance), seed, self.tsp)])
 
 
 class GreedyMoveOrder(Planner):

@@ -11,6 +11,7 @@ from typing import Any
 
 from armtable.cli.args import MAX_GOALS, MAX_SEED, integer
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
+from armtable.planners.ordering.tsp import TSP_BACKENDS
 
 __all__ = ["register"]
 
@@ -116,8 +117,10 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 130 if summary["interrupted"] else 0
 
 
-def _planners(specs: list[str], trust_checkpoint: bool = False, select: str | None = None) -> list:
-    """The planners of ``specs``; ``select`` sets the pointer agents' choice among samples (others keep theirs)."""
+def _planners(specs: list[str], trust_checkpoint: bool = False, select: str | None = None,
+              tsp: str | None = None) -> list:  # fmt: skip
+    """The planners of ``specs``; ``select`` sets the pointer agents' choice among samples, ``tsp``
+    the TSP backend of the baselines that solve a TSP (others keep theirs)."""
     from armtable.agents.policies import PointerAgent, resolve_planner
 
     out = []
@@ -126,6 +129,8 @@ def _planners(specs: list[str], trust_checkpoint: bool = False, select: str | No
             planner = resolve_planner(spec, trust_checkpoint=trust_checkpoint)
             if select is not None and isinstance(planner, PointerAgent):
                 planner.select = select
+            if tsp is not None and hasattr(planner, "tsp"):
+                planner.tsp = tsp
             out.append(planner)
         except InputError:  # a damaged or foreign checkpoint file: it names the file and the field
             raise
@@ -143,7 +148,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     if bad:
         raise InputError("<command line>", "--placement", f"unknown method {bad[0]!r}; known: {list(METHODS)}")
     check_output_file(args.out, "--out")
-    planners = _planners(args.agents, args.trust_checkpoint, args.select)
+    if args.tsp is not None:
+        from armtable.planners.ordering.tsp import require_tsp
+
+        try:
+            require_tsp(args.tsp)
+        except ImportError as exc:
+            raise InputError("<command line>", "--tsp", str(exc)) from None
+    planners = _planners(args.agents, args.trust_checkpoint, args.select, args.tsp)
     instances = resolve_instances(args.instances, "--instances")
     rows = evaluate(planners, instances, args.out, placements=args.placement, decodes=args.decode,
                     samples=args.samples, seed=args.seed, improve=args.improve, check_collisions=not args.no_collision,
@@ -229,6 +241,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     e.add_argument("--improve", choices=["2opt"], help="local search on each order before placement: 2-opt on the"
                    " cheapest-move matrix (not for agents that place the goals themselves)")
     e.add_argument("--seed", type=integer(0, MAX_SEED), default=0, help="seed of the sampled decoding and of LKH")
+    e.add_argument("--tsp", choices=TSP_BACKENDS,
+                   help="the TSP solver of the baselines clustered_lkh and matrix_lkh: lkh (default) or ortools"
+                   " (OR-Tools routing, LKH-free; agents and placements solve no TSP)")  # fmt: skip
     e.add_argument("--no-collision", action="store_true", help="verify without the (slow) python-fcl collision check")
     e.add_argument("--no-bound", action="store_true", help="do not compute each instance's lower bound and gaps")
     e.add_argument("--trust-checkpoint", action="store_true", help=_TRUST_HELP + ". Checkpoints are otherwise read"

@@ -16,6 +16,7 @@ from pathlib import Path
 from armtable.cli.args import MAX_GOALS, MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.cell.moves import MAX_MARGIN
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
+from armtable.planners.ordering.tsp import TSP_BACKENDS
 from armtable.planners.problem.generator import DEFAULT_STANDOFF, STANDOFF_RANGE, resolve_instance
 from armtable.planners.problem.instance import FACES
 
@@ -129,7 +130,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin", "start_method", "start_time_limit")
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "collision", "margin", "start_method", "start_time_limit",
+                  "tsp")  # fmt: skip
 
 
 def _solve_options(args: argparse.Namespace) -> object:
@@ -165,9 +167,17 @@ def _solve_options(args: argparse.Namespace) -> object:
             raise InputError(where, flag, f"must be >= 0, got {value}")
         fields[name] = value
     try:
-        return make_options(args.method, from_cli=True, **fields)
+        options = make_options(args.method, from_cli=True, **fields)
     except ValueError as exc:
         raise InputError(where, "options", str(exc)) from None
+    if hasattr(options, "tsp"):
+        from armtable.planners.ordering.tsp import require_tsp
+
+        try:
+            require_tsp(options.tsp)
+        except ImportError as exc:
+            raise InputError(where, "--tsp", str(exc)) from None
+    return options
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
@@ -352,6 +362,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     " or sampled (every 1 degree, the paper's setting; Table II methods and joint)")  # fmt: skip
     so.add_argument("--margin", type=real(0.0, MAX_MARGIN),
                     help="certified: clearance (m) every arm link but the tool keeps")
+    so.add_argument("--tsp", choices=TSP_BACKENDS,
+                    help="the solver of every TSP step: lkh (LKH-3 through elkai; free for non-commercial research"
+                    " use only; the default) or ortools (OR-Tools routing, Apache-2.0: LKH-free, elkai is not"
+                    " imported; gtsp is ortools always)")  # fmt: skip
     so.add_argument("--quiet", action="store_true", help="no per-order progress lines")
     so.add_argument("--no-bound", action="store_true", help="do not compute the lower bound and gap (stats)")
     so.add_argument("--out", required=True, help="solution JSON file to write")

@@ -65,6 +65,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.planners.ordering import check_tsp
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, build_graph, dijkstra_search
@@ -96,6 +97,8 @@ class GtspOptions:
     one_branch : one IK branch per table angle in the GTSP.
     solution_limit : stop the routing search after this many solutions (None: no limit).
     collisions : ``"penalty"`` or ``"remove"``, the encoding of colliding moves.
+    tsp : the TSP backend: ``"ortools"`` only (the method is OR-Tools routing and never runs LKH;
+        the field is there so that every method takes ``tsp`` and records it).
     """
 
     time_limit: float = 30.0
@@ -104,6 +107,11 @@ class GtspOptions:
     seed: int = 0
     solution_limit: int | None = None
     collisions: str = "penalty"
+    tsp: str = "ortools"
+
+    def __post_init__(self) -> None:
+        if check_tsp(self.tsp) != "ortools":
+            raise ValueError(f"gtsp is OR-Tools routing and never runs LKH: tsp must be 'ortools', got {self.tsp!r}")
 
 
 _FINE_STEP_DEG = float(np.rad2deg(FINE_STEP))
@@ -273,6 +281,7 @@ def solve_gtsp(
     seed: int = 0,
     solution_limit: int | None = None,
     collisions: str = "penalty",
+    tsp: str = "ortools",
     graph: SearchGraph | None = None,
 ) -> Solution:
     """GTSP over a reduced candidate set by OR-Tools, then DM over the full set for its order.
@@ -283,8 +292,10 @@ def solve_gtsp(
     and ``solution_limit`` optionally stops its search after that many solutions.
     ``collisions`` is the encoding of colliding moves, ``"penalty"`` (default) or ``"remove"``
     (see the module docstring). ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph`
-    of ``instance`` (None: built here).
+    of ``instance`` (None: built here). ``tsp`` must be ``"ortools"``: the routing solver is the
+    method (it never runs LKH).
     """
+    GtspOptions(tsp=tsp)  # checks tsp
     ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
     graph = build_graph(instance) if graph is None else graph
@@ -301,6 +312,7 @@ def solve_gtsp(
         "seed": seed,
         "solution_limit": solution_limit,
         "collisions": collisions,
+        "tsp": tsp,
         "collision": graph.collision,
         "margin": graph.margin,
     }

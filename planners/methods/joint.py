@@ -14,7 +14,8 @@ DM over all table angles and IK branches of the order.
    on local search from the given order (the pipeline takes half the limit by default).
 2. **Local search, configuration tours.** With every goal's configuration fixed to the one DM
    chose, the best order is a plain symmetric TSP over N + 1 fixed configurations: move times
-   by eq. (3), colliding straight moves penalised. LKH (elkai) solves it; DM then re-chooses the
+   by eq. (3), colliding straight moves penalised. LKH (elkai) solves it (``tsp="ortools"``:
+   OR-Tools routing, LKH-free, as every TSP of the method); DM then re-chooses the
    configurations for that order, and the two alternate while T falls. The current order is a
    tour of those same configurations, so a tour LKH finds shorter without colliding moves can
    only lower T, and DM is exact: each step is a descent in the joint space of order and
@@ -39,12 +40,14 @@ only raises costs), so a candidate that cannot beat the incumbent is dropped wit
 collision check. Survivors get an exact lazy DM with the incumbent as its cutoff.
 
 Stats: ``start_working_times_s`` holds each start's DM value by kind (``"start_order"``, the
-pipeline's name, ``"matrix_lkh"``); ``start_used`` the kind the result descends from;
+pipeline's name, ``"matrix_lkh"``, so named whatever the ``tsp`` backend); ``start_used`` the
+kind the result descends from;
 ``start_working_time_s`` the pipeline's T (with ``start_method="none"``: the best start's), and
 ``orders_tried`` the pipeline's orders (with ``"none"``: the starts placed).
 
-Determinism: the kicks, the segment-move order and LKH all draw from ``seed``; with
-``max_kicks`` (and a time limit that is not reached) a run is the same on any machine.
+Determinism: the kicks, the segment-move order and LKH all draw from ``seed`` (OR-Tools is
+deterministic by itself); with ``max_kicks`` (and a time limit that is not reached) a run is the
+same on any machine.
 """
 
 from __future__ import annotations
@@ -57,7 +60,7 @@ import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
-from armtable.planners.ordering import matrix_tour_order
+from armtable.planners.ordering import DEFAULT_TSP, check_tsp, matrix_tour_order
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search, move_cost
 from armtable.planners.search.matrix import goal_distance_matrix
@@ -89,6 +92,8 @@ class JointOptions:
     max_kicks : stop after this many kicks (None: until the time limit).
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
+    tsp : the backend of every TSP of the method (configuration tours, the matrix start, the
+        starting pipeline's cluster paths): ``"lkh"`` or ``"ortools"`` (LKH-free).
     """
 
     time_limit: float = 60.0
@@ -103,8 +108,10 @@ class JointOptions:
     max_kicks: int | None = None
     collision: str = "certified"
     margin: float = 0.0
+    tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        check_tsp(self.tsp)
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
         if self.start_method not in START_METHODS:
@@ -178,13 +185,19 @@ class OrderTables:
 
 
 def configuration_tour(
-    graph: SearchGraph, order: Sequence[int], vertices: Sequence[int], *, seed: int = 0, runs: int = 1
+    graph: SearchGraph,
+    order: Sequence[int],
+    vertices: Sequence[int],
+    *,
+    seed: int = 0,
+    runs: int = 1,
+    tsp: str = DEFAULT_TSP,
 ) -> list[int]:
-    """The best order (by LKH) through fixed configurations: goal ``order[s]`` at ``vertices[s]``.
+    """The best order (by the ``tsp`` backend) through fixed configurations: goal ``order[s]`` at ``vertices[s]``.
 
     The tour starts and ends at home; a move's cost is eq. (3), plus a large penalty where the
     straight move collides (checked through ``graph``, so verdicts are cached and shared with
-    DM). ``runs`` is LKH's number of restarts. Returns a permutation of ``order``.
+    DM). ``runs`` is LKH's number of restarts (OR-Tools has none). Returns a permutation of ``order``.
     """
     order = [int(g) for g in order]
     goals = [HOME, *order]
@@ -202,7 +215,7 @@ def configuration_tour(
     penalty = 1.01 * float(cost[given[:-1], given[1:]].sum()) + 1e-9
     cost[a[hit], b[hit]] += penalty
     cost[b[hit], a[hit]] += penalty
-    tour = matrix_tour_order(cost, seed=seed, runs=runs)  # node k is goals[k]
+    tour = matrix_tour_order(cost, seed=seed, runs=runs, tsp=tsp)  # node k is goals[k]
     return [order[k] for k in tour]
 
 
@@ -276,6 +289,7 @@ class JointOptimizer:
                 max_orders=self.options.start_max_orders,
                 collision=self.options.collision,
                 margin=self.options.margin,
+                tsp=self.options.tsp,
             ),
             graph,
         )
@@ -320,7 +334,7 @@ class JointOptimizer:
                 self._check_time()
                 self.counts["configuration_tours"] += 1
                 seed = int(rng.integers(2**31 - 1))
-                candidate = configuration_tour(self.graph, order, result.vertices, seed=seed)
+                candidate = configuration_tour(self.graph, order, result.vertices, seed=seed, tsp=opts.tsp)
                 if candidate == order:
                     break  # result is already DM's optimum for this order
                 found = self._dm(candidate, cutoff=result.working_time - 1e-12)
@@ -413,9 +427,9 @@ class JointOptimizer:
             if start.stats.get("interrupted"):
                 raise KeyboardInterrupt  # Ctrl-C reached the starting pipeline: stop with its result
             if opts.matrix_start:
-                other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed)]
+                other = [int(i) for i in matrix_tour_order(goal_distance_matrix(g), seed=opts.seed, tsp=opts.tsp)]
                 found = self._dm(other)
-                add_start("matrix_lkh", other, found, "LKH on the cheapest-move matrix")
+                add_start("matrix_lkh", other, found, f"{opts.tsp} tour on the cheapest-move matrix")
                 if found.path is not None:
                     consider("matrix_lkh", other, found)
             searched: list[list[int]] = []

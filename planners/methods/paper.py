@@ -2,7 +2,8 @@
 
 1. Goals are clustered by workpiece face; the clusters are ordered by 2-opt on their mean
    vectors (the reference TSP); consecutive clusters are connected by the mean-vector rule;
-   goals inside a cluster are ordered by LKH with fixed end points (:mod:`armtable.planners.ordering`).
+   goals inside a cluster are ordered by LKH with fixed end points (:mod:`armtable.planners.ordering`;
+   ``tsp="ortools"``: by OR-Tools routing instead, LKH-free).
 2. For that order, the configurations are found by one of the six methods of Table II
    (:data:`METHODS`) over the layered graph (:mod:`armtable.planners.search`).
 3. New cluster orders are proposed by 2-opt (segment reversals of the cluster sequence) and
@@ -25,7 +26,14 @@ from typing import Any
 import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
+from armtable.planners.ordering import (
+    DEFAULT_TSP,
+    check_tsp,
+    cluster_by_face,
+    clustered_order,
+    order_clusters,
+    two_opt_neighbours,
+)
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import (
@@ -83,6 +91,8 @@ class SolverOptions:
     one_branch : keep one IK branch per table angle (the paper's setting; the branch with the
         quickest move from home) instead of every branch.
     seed : seed of LKH inside the clusters.
+    tsp : the TSP backend of the paths inside the clusters: ``"lkh"`` (LKH through elkai) or
+        ``"ortools"`` (OR-Tools routing; LKH-free, elkai is not imported).
     max_orders : stop after this many orders (None: no limit).
     spin_step : sampling step (rad) of the tool spin of goals marked ``free_spin``.
     via_points : when a move has no collision-free straight line at all, route it through a
@@ -102,8 +112,10 @@ class SolverOptions:
     via_points: bool = True
     collision: str = "certified"
     margin: float = 0.0
+    tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        check_tsp(self.tsp)
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; known: {list(METHODS)}")
         if not self.time_limit > 0:
@@ -207,11 +219,12 @@ class Solver:
         return order_clusters(means, inst.home_tcp_in_object())
 
     def order_for(self, cluster_order: Sequence[int]) -> np.ndarray:
-        """The goal order (indices) of a cluster order, by the paper's connecting rule and LKH."""
+        """The goal order (indices) of a cluster order, by the paper's connecting rule and a TSP path
+        (LKH, or OR-Tools with ``tsp="ortools"``) inside each cluster."""
         inst = self.instance
         return clustered_order(
             inst.goal_positions(), inst.faces(), inst.home_tcp_in_object(), cluster_order=list(cluster_order),
-            seed=self.options.seed,
+            seed=self.options.seed, tsp=self.options.tsp,
         )  # fmt: skip
 
     def _note_failure(self, order: Sequence[int], result: SearchResult) -> None:

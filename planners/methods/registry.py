@@ -43,7 +43,7 @@ def _run_joint(instance: Instance, options: JointOptions, graph: SearchGraph | N
 def _run_robotsp(instance: Instance, options: RobotspOptions, graph: SearchGraph | None, progress: Any) -> Solution:
     from armtable.planners.methods.robotsp import solve_robotsp
 
-    return solve_robotsp(instance, seed=options.seed, graph=graph)
+    return solve_robotsp(instance, seed=options.seed, graph=graph, tsp=options.tsp)
 
 
 def _run_gtsp(instance: Instance, options: GtspOptions, graph: SearchGraph | None, progress: Any) -> Solution:
@@ -83,7 +83,7 @@ class MethodSpec:
 REGISTRY: Mapping[str, MethodSpec] = {
     **{m: MethodSpec(m, SolverOptions, _run_paper, "Table II") for m in METHODS},
     "joint": MethodSpec("joint", JointOptions, _run_joint, "order and configurations together"),
-    "robotsp": MethodSpec("robotsp", RobotspOptions, _run_robotsp, "LKH over all goals, then DM"),
+    "robotsp": MethodSpec("robotsp", RobotspOptions, _run_robotsp, "one TSP tour over all goals, then DM"),
     "gtsp": MethodSpec(
         "gtsp", GtspOptions, _run_gtsp,
         f"OR-Tools generalised TSP, at most {GtspOptions.time_limit:g} s of routing search, then DM", _gtsp_from_cli,

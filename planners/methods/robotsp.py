@@ -1,7 +1,8 @@
 """Peer method ``robotsp``: RoboTSP's two stages (Suarez-Ruiz, Pham, Ota, 2018) on our candidates.
 
 LKH on task-space (Euclidean) distances over all goals, without clustering, then the exact
-configuration search (DM) over that one order.
+configuration search (DM) over that one order. ``tsp="ortools"`` solves that TSP by OR-Tools
+routing instead (LKH-free).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import time
 from dataclasses import dataclass
 
 from armtable.planners.methods.paper import Solver, SolverOptions
-from armtable.planners.ordering import tour_order
+from armtable.planners.ordering import DEFAULT_TSP, check_tsp, tour_order
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import SearchGraph
@@ -21,24 +22,31 @@ __all__ = ["RobotspOptions", "solve_robotsp"]
 
 @dataclass(frozen=True)
 class RobotspOptions:
-    """Options of the ``robotsp`` peer: the seed of its LKH tour."""
+    """Options of the ``robotsp`` peer: the seed of its tour, and its TSP backend (``"lkh"`` or ``"ortools"``)."""
 
     seed: int = 0
+    tsp: str = DEFAULT_TSP
+
+    def __post_init__(self) -> None:
+        check_tsp(self.tsp)
 
 
-def solve_robotsp(instance: Instance, *, seed: int = 0, graph: SearchGraph | None = None) -> Solution:
-    """RoboTSP: one LKH tour over all goals by Euclidean distance, configurations by DM.
+def solve_robotsp(
+    instance: Instance, *, seed: int = 0, graph: SearchGraph | None = None, tsp: str = DEFAULT_TSP
+) -> Solution:
+    """RoboTSP: one tour over all goals by Euclidean distance (backend ``tsp``), configurations by DM.
 
     ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` (None: built here).
     """
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
-    solver = Solver(instance, SolverOptions(method="dm", seed=seed), graph)
-    order = [int(i) for i in tour_order(instance.goal_positions(), instance.home_tcp_in_object(), seed=seed)]
+    solver = Solver(instance, SolverOptions(method="dm", seed=seed, tsp=check_tsp(tsp)), graph)
+    positions, home = instance.goal_positions(), instance.home_tcp_in_object()
+    order = [int(i) for i in tour_order(positions, home, seed=seed, tsp=tsp)]
     result = solver.solve_order(order)
     feasible = result.path is not None
     stats = SolveStats(orders_tried=1, orders_infeasible=0 if feasible else 1, collision_checks=solver.graph.checks,
                        candidates_time_s=solver.graph.build_time)  # fmt: skip
-    settings = {"name": "robotsp", "search": "dm", "step": FINE_STEP, "seed": seed,
+    settings = {"name": "robotsp", "search": "dm", "step": FINE_STEP, "seed": seed, "tsp": tsp,
                 "collision": solver.graph.collision, "margin": solver.graph.margin}  # fmt: skip
     return Solution(instance=instance, method="robotsp", order=order if feasible else None, path=result.path,
                     working_time=result.working_time, calc_time=time.perf_counter() - clock,

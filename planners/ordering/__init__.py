@@ -1,11 +1,13 @@
-"""Goal ordering: the paper's clustering rules, the LKH adapter, general tours, baselines.
+"""Goal ordering: the paper's clustering rules, the TSP backends, general tours, baselines.
 
 - :mod:`armtable.planners.ordering.clusters` - the paper's section IV-A: face clusters, cluster
-  order by 2-opt, connecting goals, LKH inside each cluster with fixed end points;
-- :mod:`armtable.planners.ordering.lkh` - the one adapter on elkai (LKH-3): matrix tours and
-  open paths with fixed end points;
-- :mod:`armtable.planners.ordering.tours` - 2-opt on a matrix, LKH tours on a matrix or on
-  positions, path lengths, nearest neighbour;
+  order by 2-opt, connecting goals, a TSP path inside each cluster with fixed end points;
+- :mod:`armtable.planners.ordering.tsp` - every TSP through one call, :func:`solve_tsp`, on the
+  backend named ``"lkh"`` (default) or ``"ortools"`` (LKH-free);
+- :mod:`armtable.planners.ordering.lkh` - the one adapter on elkai (LKH-3), imported lazily;
+- :mod:`armtable.planners.ordering.ortools_tsp` - the OR-Tools routing adapter;
+- :mod:`armtable.planners.ordering.tours` - 2-opt on a matrix, tours on a matrix or on
+  positions, open paths with fixed end points, path lengths, nearest neighbour;
 - :mod:`armtable.planners.ordering.baselines` - baseline orders of an instance;
 - :mod:`armtable.planners.ordering.validate` - the argument checks they share.
 """
@@ -18,16 +20,20 @@ from armtable.planners.ordering.clusters import (
     order_clusters,
     two_opt_neighbours,
 )
-from armtable.planners.ordering.lkh import open_path
 from armtable.planners.ordering.tours import (
     matrix_tour_order,
     nearest_neighbour_order,
+    open_path,
     path_length,
     tour_order,
     two_opt_matrix,
 )
+from armtable.planners.ordering.tsp import DEFAULT_TSP, TSP_BACKENDS, check_tsp, solve_tsp
 
 __all__ = [
+    "DEFAULT_TSP",
+    "TSP_BACKENDS",
+    "check_tsp",
     "cluster_by_face",
     "clustered_order",
     "connecting_goals",
@@ -38,6 +44,7 @@ __all__ = [
     "order_clusters",
     "paper_first_order",
     "path_length",
+    "solve_tsp",
     "tour_order",
     "two_opt_matrix",
     "two_opt_neighbours",

@@ -10,8 +10,8 @@ b) the clusters are ordered by 2-opt on their mean positions, as a closed
 c) consecutive clusters are connected by choosing each cluster's first and
    last goal (:func:`connecting_goals`);
 d) the goals inside each cluster are ordered as an open travelling-salesman
-   path with fixed first and last goal, solved by LKH through ``elkai``
-   (:func:`open_path`).
+   path with fixed first and last goal (:func:`open_path`), solved by LKH
+   through ``elkai`` or, LKH-free, by OR-Tools (``tsp="ortools"``).
 
 :func:`clustered_order` runs a)-d); :func:`two_opt_neighbours` gives the
 cluster orders an outer loop can evaluate with its own (true) cost.
@@ -22,7 +22,7 @@ shape ``(N, 3)``; the home point ``p0`` has shape ``(3,)``; goal indices are
 arrays.  Every function is deterministic: equal inputs (and an equal
 ``seed``) give equal outputs.
 
-LKH runs through :mod:`armtable.planners.ordering.lkh`; 2-opt on a matrix is
+The TSP backends run through :mod:`armtable.planners.ordering.tsp`; 2-opt on a matrix is
 :func:`armtable.planners.ordering.tours.two_opt_matrix`.
 """
 
@@ -32,8 +32,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from armtable.planners.ordering.lkh import open_path
-from armtable.planners.ordering.tours import two_opt_matrix
+from armtable.planners.ordering.tours import open_path, two_opt_matrix
+from armtable.planners.ordering.tsp import DEFAULT_TSP, check_tsp
 from armtable.planners.ordering.validate import (
     as_index_array,
     as_permutation,
@@ -265,6 +265,7 @@ def clustered_order(
     *,
     cluster_order: Sequence[int] | None = None,
     seed: int = 0,
+    tsp: str = DEFAULT_TSP,
 ) -> np.ndarray:
     """Global goal order by the clustered method (steps a-d).
 
@@ -276,7 +277,8 @@ def clustered_order(
             keys of ``cluster_by_face(faces)`` (first-appearance order of
             faces); ``None`` computes it with :func:`order_clusters` on the
             cluster means.
-        seed: LKH seed for :func:`open_path`.
+        seed: seed for :func:`open_path` (LKH's is ``seed + 1``).
+        tsp: the TSP backend of :func:`open_path`, ``"lkh"`` or ``"ortools"``.
 
     Returns:
         int64 permutation of ``range(N)``: clusters appear as contiguous
@@ -286,6 +288,7 @@ def clustered_order(
     pos = as_points(positions)
     p0 = as_point(home)
     seed = as_seed(seed)
+    tsp = check_tsp(tsp)
     if isinstance(faces, (str, bytes)):
         raise ValueError("faces must be a sequence of face names, not one string")
     if len(faces) != pos.shape[0]:
@@ -302,7 +305,7 @@ def clustered_order(
         goals = clusters[c]
         local_first = int(np.flatnonzero(goals == first)[0])
         local_last = int(np.flatnonzero(goals == last)[0])
-        local = open_path(pos[goals], local_first, local_last, seed=seed)
+        local = open_path(pos[goals], local_first, local_last, seed=seed, tsp=tsp)
         blocks.append(goals[local])
     if not blocks:
         return np.zeros(0, dtype=np.int64)

@@ -1,7 +1,9 @@
-"""LKH through elkai: symmetric TSPs on a weight matrix, and open paths with fixed end points.
+"""LKH through elkai: closed tours and open paths with fixed end points on an integer weight matrix.
 
 This is the one adapter on elkai's private entry point ``elkai._elkai.solve_problem``; every
-LKH call of the project goes through :func:`lkh_tour`.
+LKH call of the project goes through :func:`lkh_tour`. It is the ``"lkh"`` backend of
+:func:`armtable.planners.ordering.tsp.solve_tsp`, which callers use. ``elkai`` is imported inside
+:func:`lkh_tour` only, so that the LKH-free backend (``"ortools"``) runs without it installed.
 
 Notes on ``elkai`` 2.0.1 (LKH-3), found by reading its source and testing:
 
@@ -16,13 +18,15 @@ Notes on ``elkai`` 2.0.1 (LKH-3), found by reading its source and testing:
 * LKH multiplies explicit weights by its internal ``PRECISION`` (100) and
   keeps them in C ``int``: weights above about 1e7 overflow and make LKH
   *abort the whole Python process* (``assert Gain % Precision == 0``).  The
-  weights are therefore normalised here (see :func:`open_path`) instead of
+  weights are therefore normalised (see :func:`armtable.planners.ordering.tsp.solve_tsp`) instead of
   using a fixed metre -> micrometre factor, which would crash for workpieces
   larger than a few metres.
 * A malformed problem (e.g. too few weights) silently returns a bogus tour,
   and ``FIXED_EDGES_SECTION`` segfaults, so the problem text is generated
   here in one fixed, checked format and endpoints are fixed with a dummy
   node instead of fixed edges.
+* An asymmetric matrix is given as ``TYPE : ATSP`` (LKH's own transformation to a symmetric
+  problem of twice the size); a symmetric one as ``TYPE : TSP``, as elkai's public API does.
 * The solver holds the GIL and prints nothing; with a fixed seed its result
   is reproducible across calls (it keeps no state between problems).
 """
@@ -30,11 +34,8 @@ Notes on ``elkai`` 2.0.1 (LKH-3), found by reading its source and testing:
 from __future__ import annotations
 
 import numpy as np
-from elkai import _elkai
 
-from armtable.planners.ordering.validate import as_index, as_points, as_seed, distance_matrix
-
-__all__ = ["LKH_RUNS", "WEIGHT_UNITS", "lkh_tour", "open_path"]
+__all__ = ["LKH_RUNS", "WEIGHT_UNITS", "lkh_route", "lkh_tour"]
 
 #: Number of LKH runs per problem (elkai's own default).
 LKH_RUNS = 10
@@ -48,16 +49,20 @@ _DUMMY_FAR = 3 * WEIGHT_UNITS
 
 
 def lkh_tour(weights: np.ndarray, seed: int, runs: int = LKH_RUNS) -> list[int]:
-    """Solve a symmetric TSP on an integer weight matrix with LKH (elkai).
+    """Solve a TSP on an integer weight matrix ``(M, M)`` with LKH (elkai); ATSP if it is asymmetric.
 
     Mirrors ``elkai.DistanceMatrix.solve_tsp`` but also passes LKH's SEED and RUNS.
-    Returns the 0-based tour (each node once, no return to start).
+    Returns the 0-based tour (each node once, no return to start; for an ATSP in the direction
+    of travel).
     """
+    from elkai import _elkai  # here only: the LKH-free backend must run without elkai
+
     size = weights.shape[0]
+    kind = "TSP" if np.array_equal(weights, weights.T) else "ATSP"
     params = f"RUNS = {runs}\nSEED = {seed + 1}\nPROBLEM_FILE = :stdin:\n"
     rows = "\n".join(" ".join(map(str, row)) for row in weights.tolist())
     problem = (
-        f"TYPE : TSP\nDIMENSION : {size}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
+        f"TYPE : {kind}\nDIMENSION : {size}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
         f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n"
     )
     tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
@@ -84,67 +89,45 @@ def _fixed_endpoints(path: list[int], first: int, last: int) -> list[int]:
     return path[i::-1] + path[i + 1 : j] + path[j + 1 :][::-1] + [path[j]]
 
 
-def open_path(positions: np.ndarray, first: int, last: int, *, seed: int = 0) -> np.ndarray:
-    """Near-optimal open path through points with fixed first and last point.
-
-    M <= 3 points are solved exactly without LKH.  Otherwise the Euclidean
-    distance matrix (metres) is scaled so that its largest entry becomes
-    1,000,000 and rounded to integers (resolution 1e-6 of the largest
-    distance, e.g. 1 micrometre on a 1 m cluster; unlike a fixed
-    metre -> micrometre factor this cannot overflow LKH's integer weights).
-    A dummy node is added with weight 0 to ``first`` and ``last`` and
-    3,000,000 (> twice any distance) to every other point, so an optimal
-    tour enters and leaves the dummy through ``first`` and ``last``; removing
-    the dummy gives the path.  LKH runs ``RUNS = 10`` times with
-    ``SEED = seed + 1``; the result is deterministic for given inputs and
-    seed.  If the points all coincide, the order is ``first``, the other
-    indices ascending, ``last``.
+def lkh_route(weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs: int = LKH_RUNS) -> list[int]:
+    """A near-optimal route through every node of ``weights`` by LKH (:func:`lkh_tour`).
 
     Args:
-        positions: point positions in metres, shape (M, 3), M >= 1.
-        first: index of the first point, in ``[0, M)``.
-        last: index of the last point, in ``[0, M)``; may equal ``first``
-            only when M == 1.
+        weights: non-negative integer weights, shape (M, M), M >= 2, entries at most
+            :data:`WEIGHT_UNITS` (``weights[i, j]``: from i to j; need not be symmetric).
+        first: the route's first node.
+        last: its last node; ``last == first`` asks for a closed tour back to ``first``.
         seed: non-negative LKH seed (``seed + 1`` is passed to LKH).
+        runs: LKH's RUNS (independent restarts, the best kept).
 
     Returns:
-        int64 array, a permutation of ``range(M)`` starting with ``first``
-        and ending with ``last``.
+        The nodes in visiting order, a permutation of ``range(M)`` starting with ``first`` (and,
+        for an open path, ending with ``last``). An open path is solved as a tour with a dummy
+        node: weight 0 from ``last`` to it and from it to ``first`` (both ways when symmetric),
+        :data:`_DUMMY_FAR` (> twice any weight) to and from every other node, so an optimal
+        tour enters and leaves the dummy through ``last`` and ``first``; removing the dummy gives
+        the path. Deterministic for given weights, seed and runs.
     """
-    pts = as_points(positions)
-    m = pts.shape[0]
-    if m == 0:
-        raise ValueError("positions must contain at least one point")
-    first = as_index(first, m, "first")
-    last = as_index(last, m, "last")
-    seed = as_seed(seed)
-    if m == 1:
-        return np.zeros(1, dtype=np.int64)
+    m = weights.shape[0]
+    symmetric = np.array_equal(weights, weights.T)
     if first == last:
-        raise ValueError("first and last must differ when there are >= 2 points")
-    middle = [i for i in range(m) if i not in (first, last)]
-    if m <= 3:
-        return np.asarray([first, *middle, last], dtype=np.int64)
-
-    dist = distance_matrix(pts)
-    dmax = float(dist.max())
-    if not dmax > 0.0:
-        return np.asarray([first, *middle, last], dtype=np.int64)
-    weights = np.zeros((m + 1, m + 1), dtype=np.int64)
-    # dist is exactly symmetric with a zero diagonal, so the rounded weights
-    # are too (LKH is then given a symmetric TSP).
-    weights[:m, :m] = np.rint(dist * (WEIGHT_UNITS / dmax)).astype(np.int64)
-    weights[m, :m] = _DUMMY_FAR
-    weights[m, [first, last]] = 0
-    weights[:m, m] = weights[m, :m]
-
-    tour = lkh_tour(weights, seed)
+        tour = lkh_tour(weights, seed, runs)
+        k = tour.index(first)
+        return tour[k:] + tour[:k]
+    full = np.full((m + 1, m + 1), _DUMMY_FAR, dtype=np.int64)
+    full[:m, :m] = weights
+    full[m, m] = 0
+    full[m, first] = full[last, m] = 0
+    if symmetric:
+        full[first, m] = full[m, last] = 0
+    tour = lkh_tour(full, seed, runs)
     k = tour.index(m)
     path = tour[k + 1 :] + tour[:k]
-    if path[0] == last and path[-1] == first:
+    if symmetric and path[0] == last and path[-1] == first:
         path.reverse()
     if path[0] != first or path[-1] != last:
-        path = _fixed_endpoints(path, first, last)
-    return np.asarray(path, dtype=np.int64)
-
-
+        if symmetric:
+            path = _fixed_endpoints(path, first, last)
+        else:  # not observed: take the end points out and put them at the ends
+            path = [first, *(v for v in path if v not in (first, last)), last]
+    return path

@@ -1,8 +1,10 @@
-"""Tours on a cost matrix or on positions: 2-opt, LKH tours, path lengths, nearest neighbour.
+"""Tours on a cost matrix or on positions: 2-opt, TSP tours and paths, path lengths, nearest neighbour.
 
 General TSP tools, not the paper's clustering: every function takes a matrix (home at index 0,
 item ``c`` at ``c + 1``) or positions ``(N, 3)`` in metres and a home point ``(3,)``, and
 returns orders as ``int64`` arrays or lists of indices. Deterministic for equal inputs and seed.
+The tours and paths run through :func:`armtable.planners.ordering.tsp.solve_tsp`: ``tsp`` picks
+its backend, ``"lkh"`` (default) or ``"ortools"`` (LKH-free).
 """
 
 from __future__ import annotations
@@ -13,11 +15,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from armtable.planners.ordering.lkh import LKH_RUNS, WEIGHT_UNITS, lkh_tour
-from armtable.planners.ordering.validate import as_index_array, as_point, as_points, as_seed, distance_matrix
+from armtable.planners.ordering.lkh import LKH_RUNS
+from armtable.planners.ordering.tsp import DEFAULT_TSP, solve_tsp
+from armtable.planners.ordering.validate import as_index, as_index_array, as_point, as_points, distance_matrix
 
-__all__ = ["closed_tour_length", "matrix_tour_order", "nearest_neighbour_order", "path_length", "tour_order",
-           "two_opt_matrix"]  # fmt: skip
+__all__ = ["closed_tour_length", "matrix_tour_order", "nearest_neighbour_order", "open_path", "path_length",
+           "tour_order", "two_opt_matrix"]  # fmt: skip
 
 #: Relative tolerance for accepting a 2-opt improvement (avoids cycling on floating-point noise).
 _TWO_OPT_RTOL = 1e-12
@@ -56,36 +59,62 @@ def two_opt_matrix(order: Sequence[int], dist: np.ndarray) -> list[int]:
         order[i : j + 1] = order[i : j + 1][::-1]
 
 
-def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0) -> np.ndarray:
-    """A closed LKH tour home -> all goals -> home on Euclidean distances, without clustering.
+def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0, tsp: str = DEFAULT_TSP) -> np.ndarray:
+    """A closed tour home -> all goals -> home on Euclidean distances, without clustering.
 
-    The first stage of RoboTSP (Suarez-Ruiz, Pham, Ota 2018): a task-space TSP over every goal.
-    Returns the goal order, a permutation of ``range(N)``.
+    The first stage of RoboTSP (Suarez-Ruiz, Pham, Ota 2018): a task-space TSP over every goal,
+    by the ``tsp`` backend. Returns the goal order, a permutation of ``range(N)``.
     """
     pts = as_points(positions)
     h = as_point(home)
-    return matrix_tour_order(distance_matrix(np.vstack([h[None], pts])), seed=seed)
+    return matrix_tour_order(distance_matrix(np.vstack([h[None], pts])), seed=seed, tsp=tsp)
 
 
-def matrix_tour_order(dist: np.ndarray, *, seed: int = 0, runs: int = LKH_RUNS) -> np.ndarray:
-    """A closed LKH tour over a symmetric ``(N + 1, N + 1)`` cost matrix whose node 0 is home.
+def matrix_tour_order(
+    dist: np.ndarray, *, seed: int = 0, runs: int = LKH_RUNS, tsp: str = DEFAULT_TSP
+) -> np.ndarray:
+    """A closed tour over an ``(N + 1, N + 1)`` cost matrix whose node 0 is home, by the ``tsp`` backend.
 
-    Costs are scaled to integers as :func:`open_path`; ``runs`` is LKH's RUNS (independent
-    restarts, the best kept). Returns the goal order (node ``k`` is goal ``k - 1``), a
-    permutation of ``range(N)``.
+    Costs (any unit) are scaled to integers by :func:`~armtable.planners.ordering.tsp.solve_tsp`;
+    ``runs`` is LKH's RUNS (independent restarts, the best kept). The matrix may be asymmetric.
+    Returns the goal order (node ``k`` is goal ``k - 1``), a permutation of ``range(N)``.
     """
     dist = np.asarray(dist, dtype=float)
     if dist.ndim != 2 or dist.shape[0] != dist.shape[1] or not np.all(np.isfinite(dist)):
         raise ValueError(f"dist must be a finite square matrix, got shape {dist.shape}")
-    seed = as_seed(seed)
-    n = dist.shape[0] - 1
-    dmax = float(dist.max()) if n > 0 else 0.0
-    if n <= 2 or not dmax > 0.0:
-        return np.arange(n, dtype=np.int64)
-    tour = lkh_tour(np.rint(dist * (WEIGHT_UNITS / dmax)).astype(np.int64), seed, runs)
-    k = tour.index(0)
-    tour = tour[k + 1 :] + tour[:k]
-    return np.asarray([v - 1 for v in tour], dtype=np.int64)
+    tour = solve_tsp(dist, backend=tsp, seed=seed, runs=runs)
+    return tour[1:] - 1
+
+
+def open_path(positions: np.ndarray, first: int, last: int, *, seed: int = 0, tsp: str = DEFAULT_TSP) -> np.ndarray:
+    """Near-optimal open path through points with fixed first and last point.
+
+    M <= 3 points are solved exactly without a TSP backend. Otherwise the Euclidean distance
+    matrix (metres) goes to :func:`~armtable.planners.ordering.tsp.solve_tsp` with the end
+    points fixed: with ``tsp="lkh"``, LKH with ``RUNS = 10`` and ``SEED = seed + 1`` on a dummy
+    node (:func:`~armtable.planners.ordering.lkh.lkh_route`), with ``"ortools"`` OR-Tools routing
+    from ``first`` to ``last``. The result is deterministic for given inputs and seed. If the
+    points all coincide, the order is ``first``, the other indices ascending, ``last``.
+
+    Args:
+        positions: point positions in metres, shape (M, 3), M >= 1.
+        first: index of the first point, in ``[0, M)``.
+        last: index of the last point, in ``[0, M)``; may equal ``first`` only when M == 1.
+        seed: non-negative seed (LKH's is ``seed + 1``).
+        tsp: the TSP backend, ``"lkh"`` or ``"ortools"``.
+
+    Returns:
+        int64 array, a permutation of ``range(M)`` starting with ``first`` and ending with ``last``.
+    """
+    pts = as_points(positions)
+    m = pts.shape[0]
+    if m == 0:
+        raise ValueError("positions must contain at least one point")
+    first = as_index(first, m, "first")
+    last = as_index(last, m, "last")
+    if m >= 2 and first == last:
+        raise ValueError("first and last must differ when there are >= 2 points")
+    return solve_tsp(distance_matrix(pts), fixed_ends=(first, last), backend=tsp, seed=seed)
 
 
 def path_length(positions: np.ndarray, order: Sequence[int], home: np.ndarray | None = None) -> float:
