@@ -64,6 +64,8 @@ class ClusteredLKHOrder(Planner):
     """Baseline: the paper's first order (:func:`armtable.planners.ordering.paper_first_order`, LKH ``seed``)."""
 
     name = "clustered_lkh"
+    #: The TSP backend of its tour: ``"lkh"`` or ``"ortools"``.
+    tsp: str = DEFAULT_TSP
 
     def __init__(self, tsp: str = DEFAULT_TSP) -> None:
         self.tsp = check_tsp(tsp)
@@ -79,6 +81,8 @@ class MatrixLKHOrder(Planner):
     """Baseline: LKH's closed tour on the move-time matrix (:mod:`armtable.agents.features`), the pointer's target."""
 
     name = "matrix_lkh"
+    #: The TSP backend of its tour: ``"lkh"`` or ``"ortools"``.
+    tsp: str = DEFAULT_TSP
 
     def __init__(self, tsp: str = DEFAULT_TSP) -> None:
         self.tsp = check_tsp(tsp)

@@ -249,19 +249,25 @@ def _ppo_agent(path: Path, trust_checkpoint: bool = False) -> _PPOAgent:
 REPOSITORY_ROOT = Path(__file__).resolve().parent.parent
 
 
-def resolve_planner(spec: str, *, trust_checkpoint: bool = False, select: str | None = None) -> Planner:
+def resolve_planner(
+    spec: str, *, trust_checkpoint: bool = False, select: str | None = None, tsp: str | None = None
+) -> Planner:
     """A baseline by name (:data:`BASELINES`) or the agent of a checkpoint / run directory.
 
     ``trust_checkpoint``: see :func:`load_agent`. A relative path that does not exist from the
     working directory is looked up from the repository root too, so suites name shipped
     checkpoints as ``agents/checkpoints/...``. ``ValueError`` naming the spec if it is neither.
     ``select``: the pointer model's choice among samples (:data:`SELECTIONS`; default ``"gm"``),
-    for a pointer checkpoint only.
+    for a pointer checkpoint only. ``tsp``: the TSP backend (``"lkh"`` or ``"ortools"``) of a
+    baseline that solves a TSP (``clustered_lkh``, ``matrix_lkh``), for those only.
     """
+    if tsp is not None and not (spec in BASELINES and hasattr(BASELINES[spec], "tsp")):
+        takes = ", ".join(name for name, cls in BASELINES.items() if hasattr(cls, "tsp"))
+        raise ValueError(f"{spec}: tsp is for the baselines that solve a TSP ({takes})")
     if spec in BASELINES:
         if select is not None:
             raise ValueError(f"{spec}: select is for the pointer model (a .pt checkpoint), not a baseline")
-        return BASELINES[spec]()
+        return BASELINES[spec]() if tsp is None else BASELINES[spec](tsp=tsp)
     path = Path(spec)
     if not path.exists() and not path.is_absolute() and (REPOSITORY_ROOT / path).exists():
         path = REPOSITORY_ROOT / path

@@ -18,8 +18,9 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         time_limit: 30             # any field of armtable.planners.methods.paper.SolverOptions but method, seed
         one_branch: true
         max_orders: 10
-      - method: joint              # joint (armtable.planners.methods.joint.JointOptions fields), robotsp (none
-        max_kicks: 50              #   but the seed) or gtsp (armtable.planners.methods.gtsp.GtspOptions)
+      - method: joint              # joint (armtable.planners.methods.joint.JointOptions fields), robotsp (seed,
+        max_kicks: 50              #   tsp) or gtsp (armtable.planners.methods.gtsp.GtspOptions)
+        tsp: ortools               # every method: lkh (default) or ortools, the LKH-free mode
       - agent: agents/checkpoints/pointer_attention.pt  # an agent checkpoint or run folder of
         label: pointer             #   `armtable train` (read weights-only: a .zip needs its .policy.pt
                                    #   beside it; suites cannot unpickle), or a baseline order: nearest_neighbour,
@@ -28,7 +29,8 @@ A suite is a small YAML file (copy one of ``experiments/suites/*.yaml`` to start
         samples: 16                #   TableAngle agent and greedy_move), decode (greedy or sample),
         improve: 2opt              #   samples (default 16), improve (2opt: 2-opt on the cheapest-move
         select: rs_dm1             #   matrix before placement; not with placement "agent"), select
-                                   #   (the pointer's choice among samples: matrix or a Table II method's T)
+                                   #   (the pointer's choice among samples: matrix or a Table II method's T),
+                                   #   tsp (lkh or ortools: the TSP solver of clustered_lkh and matrix_lkh)
 
 A run's settings (results.csv, run id) are the method, its time limit, and each other
 option field whose value differs from its default (:func:`armtable.planners.methods.registry.method_fields`).
@@ -57,7 +59,7 @@ BUILTIN_SUITES = Path(__file__).with_name("suites")
 _DEFAULT_TIME_LIMIT = 1200.0
 _TOP = ("name", "description", "time_limit", "seeds", "instances", "methods")
 _MINIMUM = {"max_orders": 1}
-_AGENT = ("agent", "label", "placement", "decode", "samples", "improve", "select")
+_AGENT = ("agent", "label", "placement", "decode", "samples", "improve", "select", "tsp")
 _RANDOM = ("goals", "seeds", "random_spin", "face_weights")
 
 
@@ -276,10 +278,19 @@ def _parse_agent(a: Fields) -> MethodSpec:
         select = options["select"] = a.string("select")
         if select not in SELECTIONS:
             raise a.error("select", f"must be one of {', '.join(SELECTIONS)}, got {select!r}")
+    tsp = None
+    if "tsp" in a.data:
+        from armtable.planners.ordering import check_tsp
+
+        try:
+            tsp = options["tsp"] = check_tsp(a.string("tsp"))
+        except ValueError as exc:
+            raise a.error("tsp", str(exc)) from None
     try:
-        planner = resolve_planner(spec, select=select)
+        planner = resolve_planner(spec, select=select, tsp=tsp)
     except ValueError as exc:
-        raise a.error("select" if select is not None and "select is for" in str(exc) else "agent", str(exc)) from None
+        bad = "select" if "select is for" in str(exc) else "tsp" if "tsp is for" in str(exc) else "agent"
+        raise a.error(bad, str(exc)) from None
     placement = resolve_placement(planner, None)
     if "placement" in a.data:
         options["placement"] = a.string("placement")

@@ -122,10 +122,10 @@ def record_solution(
 
 
 @functools.lru_cache(maxsize=8)
-def _planner(spec: str, select: str | None = None):  # -> armtable.agents.policies.Planner; loaded once per worker
+def _planner(spec: str, select: str | None = None, tsp: str | None = None):  # -> Planner; loaded once per worker
     from armtable.agents.policies import resolve_planner
 
-    return resolve_planner(spec, select=select)
+    return resolve_planner(spec, select=select, tsp=tsp)
 
 
 def _execute_agent(spec: RunSpec) -> RunResult:
@@ -135,7 +135,7 @@ def _execute_agent(spec: RunSpec) -> RunResult:
     try:
         warm_up()
         instance = _instance(spec.instance)
-        planner = _planner(spec.settings["agent"], spec.settings.get("select"))
+        planner = _planner(spec.settings["agent"], spec.settings.get("select"), spec.settings.get("tsp"))
         solution = solve_with(planner, instance, placement=spec.settings.get("placement"),
                               decode=spec.settings.get("decode", "greedy"),
                               samples=spec.settings.get("samples", 16), seed=spec.seed,

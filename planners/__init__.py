@@ -4,7 +4,8 @@ The layers, from the bottom up (each imports only those before it):
 
 - :mod:`armtable.planners.cell` - transforms, the cell model, kinematics, collision, URDF;
 - :mod:`armtable.planners.problem` - instances, generators, candidate configurations;
-- :mod:`armtable.planners.ordering` - the paper's face clusters, LKH (elkai), tours, baselines;
+- :mod:`armtable.planners.ordering` - the paper's face clusters, the TSP backends (LKH through elkai,
+  OR-Tools), tours, baselines;
 - :mod:`armtable.planners.search` - the layered graph (one builder), GM, DM, their kernels;
 - :mod:`armtable.planners.solution` - :class:`Solution`, the solution format, shared stats;
 - :mod:`armtable.planners.methods` - the method registry: Table II, ``joint``, the peers;

@@ -183,3 +183,18 @@ def test_a_checkpoint_retrained_in_place_gets_new_run_ids(tmp_path):
     shutil.copy(shipped / "pointer_matrix.pt", tmp_path / "ckpt.pt")  # other weights, same path and settings
     after = [r.run_id for r in plan_runs(_load(tmp_path, text))]
     assert before[0] != after[0] and before[1] == after[1]  # the baseline has no weights: its id stays
+
+
+def test_a_suite_runs_methods_and_lkh_baselines_lkh_free(tmp_path):
+    suite = _load(tmp_path, "instances: [obj1]\nmethods: [{method: rs_dm1, tsp: ortools}, {method: joint, tsp: lkh},"
+                            " {agent: matrix_lkh, tsp: ortools}, {agent: clustered_lkh, label: c}]\n")  # fmt: skip
+    settings = [m.settings() for m in suite.methods]
+    assert settings[0] == {"method": "rs_dm1", "time_limit": 1200.0, "tsp": "ortools"}
+    assert settings[1] == {"method": "joint", "time_limit": 1200.0}  # the default is left out: run ids unchanged
+    assert settings[2] == {"agent": "matrix_lkh", "tsp": "ortools"} and settings[3] == {"agent": "clustered_lkh"}
+    with pytest.raises(InputError, match=r"methods\[0\].*unknown TSP backend 'concorde'"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [{method: gm, tsp: concorde}]\n")
+    with pytest.raises(InputError, match=r"methods\[0\]\.tsp: unknown TSP backend"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [{agent: matrix_lkh, tsp: concorde}]\n")
+    with pytest.raises(InputError, match=r"methods\[0\]\.tsp: greedy_move: tsp is for the baselines that solve a TSP"):
+        _load(tmp_path, "instances: [obj1]\nmethods: [{agent: greedy_move, tsp: ortools}]\n")
