@@ -24,19 +24,21 @@ import numpy as np
 __all__ = ["SOLUTIONS_PER_RUN", "default_solution_limit", "ortools_route"]
 
 #: Solutions of guided local search per LKH run asked for (see :func:`default_solution_limit`).
-SOLUTIONS_PER_RUN = 20
+SOLUTIONS_PER_RUN = 10
 
 
 def default_solution_limit(n_nodes: int, runs: int = 10) -> int:
-    """The routing search's default solution limit: ``n_nodes + 20 * runs``.
+    """The routing search's default solution limit: ``n_nodes + 10 * runs``.
 
     Every accepted local-search move counts as a solution: the first descent from the
     cheapest-arc tour takes up to about one per node, the rest goes to guided local search.
     ``runs`` is the effort the caller asks of LKH (its restarts; 10 by default, 1 for ``joint``'s
-    many configuration tours), so that a cheap LKH call stays a cheap OR-Tools call. Measured on
-    random matrices (2-core machine, loaded): with ``runs=10``, every one of 300 random
-    problems of 4 to 8 nodes solved optimally (asymmetric ones too), 15 nodes in about 0.1 s; 76
-    nodes about 2 % above LKH's tour, in a few seconds (LKH: 0.1 to 0.3 s).
+    many configuration tours), so that a cheap LKH call stays a cheap OR-Tools call. Measured with
+    ``runs=10`` (2-core machine, loaded): of 600 random problems of 4 to 8 nodes (symmetric and
+    asymmetric, closed and with fixed ends) all but one (an asymmetric open path) solved to the
+    brute-force optimum, and 30 Euclidean open paths of 5 to 24 nodes as well as by LKH, in about
+    1 to 2 ms per solution at 12 nodes (LKH: about 5 ms per problem); 76 nodes about 2 % above
+    LKH's tour.
     """
     return int(n_nodes) + SOLUTIONS_PER_RUN * max(1, int(runs))
 
