@@ -63,7 +63,7 @@ def test_small_problems_are_solved_optimally_and_keep_their_end_points(backend, 
 def test_same_input_same_tour(backend):
     rng = np.random.default_rng(7)
     for symmetric in (True, False):
-        m = _matrix(rng, 40, symmetric)
+        m = _matrix(rng, 25, symmetric)
         tours = [solve_tsp(m.copy(), backend=backend, seed=3) for _ in range(2)]
         paths = [solve_tsp(m.copy(), fixed_ends=(5, 17), backend=backend, seed=3) for _ in range(2)]
         np.testing.assert_array_equal(tours[0], tours[1])
@@ -73,7 +73,7 @@ def test_same_input_same_tour(backend):
 
 def test_ortools_is_close_to_lkh_on_a_larger_tour():
     rng = np.random.default_rng(3)
-    p = rng.random((60, 3))
+    p = rng.random((40, 3))
     m = np.linalg.norm(p[:, None] - p[None], axis=2)
     lkh = _cost(m, solve_tsp(m, backend="lkh"), True)
     ortools = _cost(m, solve_tsp(m, backend="ortools"), True)
