@@ -53,6 +53,7 @@ from armtable.agents.features import InstanceTensors, instance_tensors
 from armtable.envs.generator import RandomInstanceGenerator
 from armtable.planners.bound import tour_length
 from armtable.planners.fileio import InputError, check_zip_sizes, exception_reason, write_atomic, write_json
+from armtable.planners.ordering import DEFAULT_TSP, TSP_BACKENDS
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -97,6 +98,8 @@ class ReinforceConfig:
         sampled order: the env's true cost, collisions and table included; slower).
     init : a pointer checkpoint whose weights start the run ("": fresh weights), e.g. to
         fine-tune a matrix-trained model on ``cost="gm"`` with ``imitation_batches=0``.
+    tsp : the TSP backend of the imitation targets and the validation's expert tours (LKH's
+        tours on the cheapest-move matrix): ``"lkh"`` or ``"ortools"`` (LKH-free).
     """
 
     timesteps: int = 200_000
@@ -118,8 +121,11 @@ class ReinforceConfig:
     cost: str = "matrix"
     init: str = ""
     model: AttentionConfig = field(default_factory=AttentionConfig)
+    tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        if self.tsp not in TSP_BACKENDS:  # "<field> ...": the CLI names the field from the message
+            raise ValueError(f"tsp must be one of {list(TSP_BACKENDS)}, got {self.tsp!r}")
         if self.cost not in COSTS:
             raise ValueError(f"cost must be one of {list(COSTS)}, got {self.cost!r}")
         if self.baseline not in ("samples", "rollout"):
@@ -406,8 +412,9 @@ class ReinforceTrainer:
         self.train = _pool(pools[0], "training pool", progress)
         self.val = _pool(pools[1], "validation pool", progress)
         self.costs = _PlacedCosts(pools) if config.cost == "gm" else None
-        self.experts = [expert_order(it, config.seed) for it in self.train] if config.imitation_batches else []
-        self.val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, config.seed) + 1])
+        seed, tsp = config.seed, config.tsp
+        self.experts = [expert_order(it, seed, tsp) for it in self.train] if config.imitation_batches else []
+        self.val_expert = float(np.mean([tour_length(it.distance, np.r_[0, expert_order(it, seed, tsp) + 1])
                                          for it in self.val]))  # fmt: skip
         self.base_val = self.validation_costs(self.baseline)
         self.curve = self._read_curve() if resume is not None else []

@@ -88,3 +88,23 @@ def test_the_lkh_backend_fails_loudly_with_elkai_blocked():
     )
     run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert run.returncode != 0 and "import of elkai halted" in run.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.slow  # torch and a (tiny) REINFORCE run: about 30 s
+def test_the_pointer_model_trains_lkh_free_with_elkai_blocked(tmp_path):
+    pytest.importorskip("torch")
+    script = textwrap.dedent(
+        f"""
+        import json, sys
+        sys.modules["elkai"] = None
+        from armtable.agents.reinforce import ReinforceConfig, train_reinforce
+        cfg = ReinforceConfig(timesteps=40, n_goals=(6, 8), pool_size=4, val_size=2, batch_size=2, samples=2,
+                              imitation_batches=1, epoch_batches=1, tsp="ortools")
+        train_reinforce(cfg, {str(tmp_path / "run")!r}, progress=False)
+        print(json.dumps({{"elkai_imported": sys.modules.get("elkai") is not None}}))
+        """
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert json.loads(run.stdout.strip().splitlines()[-1]) == {"elkai_imported": False}
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["tsp"] == "ortools"
