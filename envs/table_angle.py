@@ -16,9 +16,9 @@ from armtable.envs.oracle import OraclePool
 from armtable.envs.viewer import CellViewer
 from armtable.planners.methods.paper import METHODS
 from armtable.planners.problem.candidates import table_angles
-from armtable.planners.search import HOME, move_cost
+from armtable.planners.search import HOME, dijkstra_search
 
-__all__ = ["TableAngleEnv"]
+__all__ = ["TableAngleEnv", "dm_action"]
 
 
 class TableAngleEnv(ArmTableEnv):
@@ -91,7 +91,7 @@ class TableAngleEnv(ArmTableEnv):
     - ``max_branches``: K, the IK branches offered per table angle (default 8; the paper's
       cell has at most 12 to 18 at an angle, 95 % of them ranked below 8).
     - ``max_goals``, ``penalty``, ``viewer``, ``render_mode``, ``oracle_cache``, ``collision``,
-      ``margin``: as GoalOrdering-v0.
+      ``margin``, ``time_model``: as GoalOrdering-v0.
 
     ## Version History
 
@@ -138,6 +138,7 @@ class TableAngleEnv(ArmTableEnv):
         checks: str = "eager",
         verdict_cache: str | os.PathLike[str] | None = None,
         oracles: OraclePool | None = None,
+        time_model: str = "velocity",
     ) -> None:
         super().__init__(
             generator=generator,
@@ -151,6 +152,7 @@ class TableAngleEnv(ArmTableEnv):
             checks=checks,
             verdict_cache=verdict_cache,
             oracles=oracles,
+            time_model=time_model,
         )
         self.env_id = "armtable/TableAngle-v1" if checks == "lazy" else "armtable/TableAngle-v0"
         self._tried: set[int] = set()  # lazy: slots found blocked at this position
@@ -231,7 +233,7 @@ class TableAngleEnv(ArmTableEnv):
 
     def _apply(self, action: int) -> float:
         st = self.state
-        speed, home = st.instance.cell.max_speed, np.asarray(st.instance.home)
+        home, timed = np.asarray(st.instance.home), self.oracle.graph.move_time
         goal, vertex = int(self.order[len(st.order)]), int(self._slot_vertex[action])
         last = len(st.order) == st.n_goals - 1
         if self.checks == "lazy" and not self.oracle.reaches(st.position, goal, vertex, home_check=last):
@@ -241,11 +243,11 @@ class TableAngleEnv(ArmTableEnv):
             return 0.0
         self._tried = set()
         q = self.oracle.configuration(goal, vertex)
-        t = float(move_cost(st.configuration, q, speed))
+        t = float(timed(st.configuration, q))
         st.advance(goal, vertex, q, t)
         reward = -t
         if st.visited.all():
-            t_home = float(move_cost(q, home, speed))
+            t_home = float(timed(q, home))
             st.go_home(t_home)
             self._complete(np.array(st.path))
             reward -= t_home
@@ -276,3 +278,38 @@ class TableAngleEnv(ArmTableEnv):
 
     def _settings(self) -> dict[str, Any]:
         return {"order": self._order_source, "max_branches": self.max_branches, "table_step_deg": 5.0}
+
+
+def dm_action(env: Any) -> int:
+    """DM's placement of the episode's order as a policy of ``TableAngle-v1`` or ``-v0`` (``env`` may be wrapped).
+
+    At the episode's first step DM (:func:`armtable.planners.search.dijkstra_search`, exact, on
+    the oracle's graph and its cache) places the whole order; each step then takes the slot of
+    DM's vertex for the goal placed now. Where the state has left DM's path (another policy
+    played the steps before: DAgger), where DM's vertex has no slot (a branch ranked ``K`` or
+    later, a via stage) or is not allowed, it takes the allowed slot with the quickest move,
+    GM's rule. ``ValueError`` if no slot is allowed.
+    """
+    base = env.unwrapped
+    if not isinstance(base, TableAngleEnv):
+        raise TypeError(f"dm_action needs a TableAngle env, got {type(base).__name__}")
+    mask = base.action_masks()
+    if not mask.any():
+        raise ValueError("dm_action: no allowed action (the episode has ended)")
+    key = (id(base.oracle), base.state.instance.name, tuple(base.order.tolist()))
+    plan = getattr(base, "_dm_plan", None)
+    if plan is None or plan[0] != key:
+        graph = base.oracle.graph
+        result = dijkstra_search(graph, base.order.tolist(), [graph.select(int(g)) for g in base.order])
+        vertices = result.vertices if result.path is not None and result.stages is None else None
+        plan = (key, vertices)
+        base._dm_plan = plan
+    vertices, st = plan[1], base.state
+    s = len(st.order)
+    on_path = vertices is not None and (s == 0 or tuple(st.position) == (int(base.order[s - 1]), vertices[s - 1]))
+    if on_path:
+        slot = base.slot_of(int(base.order[s]), int(vertices[s]))
+        if slot >= 0 and mask[slot]:
+            return slot
+    allowed = np.flatnonzero(mask)
+    return int(allowed[np.argmin(base._move_time[allowed])])

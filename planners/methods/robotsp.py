@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.ordering import DEFAULT_TSP, check_tsp, tour_order
 from armtable.planners.problem.candidates import FINE_STEP
@@ -22,24 +23,33 @@ __all__ = ["RobotspOptions", "solve_robotsp"]
 
 @dataclass(frozen=True)
 class RobotspOptions:
-    """Options of the ``robotsp`` peer: the seed of its tour, and its TSP backend (``"lkh"`` or ``"ortools"``)."""
+    """Options of the ``robotsp`` peer: the seed of its tour, its TSP backend (``"lkh"`` or
+    ``"ortools"``) and the time model DM minimises."""
 
     seed: int = 0
+    time_model: str = "velocity"
     tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        check_time_model(self.time_model)
         check_tsp(self.tsp)
 
 
 def solve_robotsp(
-    instance: Instance, *, seed: int = 0, graph: SearchGraph | None = None, tsp: str = DEFAULT_TSP
+    instance: Instance,
+    *,
+    seed: int = 0,
+    graph: SearchGraph | None = None,
+    time_model: str = "velocity",
+    tsp: str = DEFAULT_TSP,
 ) -> Solution:
     """RoboTSP: one tour over all goals by Euclidean distance (backend ``tsp``), configurations by DM.
 
-    ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` (None: built here).
+    ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph` of ``instance`` (None: built
+    here); ``time_model``: the move time DM minimises (:mod:`armtable.planners.cell.timing`).
     """
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
-    solver = Solver(instance, SolverOptions(method="dm", seed=seed, tsp=check_tsp(tsp)), graph)
+    solver = Solver(instance, SolverOptions(method="dm", seed=seed, time_model=time_model, tsp=check_tsp(tsp)), graph)
     positions, home = instance.goal_positions(), instance.home_tcp_in_object()
     order = [int(i) for i in tour_order(positions, home, seed=seed, tsp=tsp)]
     result = solver.solve_order(order)
@@ -47,7 +57,8 @@ def solve_robotsp(
     stats = SolveStats(orders_tried=1, orders_infeasible=0 if feasible else 1, collision_checks=solver.graph.checks,
                        candidates_time_s=solver.graph.build_time)  # fmt: skip
     settings = {"name": "robotsp", "search": "dm", "step": FINE_STEP, "seed": seed, "tsp": tsp,
-                "collision": solver.graph.collision, "margin": solver.graph.margin}  # fmt: skip
+                "collision": solver.graph.collision, "margin": solver.graph.margin,
+                "time_model": solver.graph.time_model}  # fmt: skip
     return Solution(instance=instance, method="robotsp", order=order if feasible else None, path=result.path,
                     working_time=result.working_time, calc_time=time.perf_counter() - clock,
                     settings=settings, stats=stats.to_dict())  # fmt: skip
