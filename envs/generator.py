@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from armtable.planners.cell.model import Cell, default_cell
-from armtable.planners.ordering import paper_first_order
+from armtable.planners.ordering import DEFAULT_TSP, check_tsp, paper_first_order
 from armtable.planners.problem.generator import DEFAULT_STANDOFF, check_face_weights, check_standoff, random_instance
 from armtable.planners.problem.instance import FACES, Instance
 
@@ -223,11 +223,15 @@ class ClusteredOrder(OrderFn):
     """The paper's first order (section IV-A), the one its outer loop starts from.
 
     Goals clustered by face, the clusters ordered by 2-opt on their mean positions, connecting
-    goals, LKH inside each cluster (:func:`armtable.planners.ordering.paper_first_order`, LKH seed 0).
+    goals, LKH inside each cluster (:func:`armtable.planners.ordering.paper_first_order`, LKH seed 0);
+    ``tsp="ortools"``: OR-Tools routing inside each cluster instead (LKH-free).
     """
 
+    def __init__(self, tsp: str = DEFAULT_TSP) -> None:
+        self.tsp = check_tsp(tsp)
+
     def __repr__(self) -> str:
-        return "ClusteredOrder()"
+        return "ClusteredOrder()" if self.tsp == DEFAULT_TSP else f"ClusteredOrder(tsp={self.tsp!r})"
 
     def __call__(self, instance: Instance) -> np.ndarray:
-        return np.asarray(paper_first_order(instance), dtype=int)
+        return np.asarray(paper_first_order(instance, tsp=self.tsp), dtype=int)

@@ -46,6 +46,10 @@ _SCRIPT = textwrap.dedent(
         sol = solve_with(planner, inst, placement="gm")
         verdict = verify_solution(inst, sol.to_dict())
         out[planner.name] = {"valid": verdict.valid, "errors": verdict.errors, "tsp": sol.settings.get("tsp")}
+    from armtable.envs.generator import ClusteredOrder  # TableAngle-v0's default order, LKH-free
+
+    out["table_angle_order"] = {"valid": sorted(ClusteredOrder(tsp="ortools")(inst).tolist()) == list(range(8)),
+                                "errors": [], "tsp": "ortools"}
     out["elkai_imported"] = sys.modules.get("elkai") is not None
     print(json.dumps(out))
     """
@@ -70,7 +74,7 @@ def test_every_method_runs_lkh_free_with_elkai_blocked():
     assert run.returncode == 0, run.stderr[-3000:]
     found = json.loads(run.stdout.strip().splitlines()[-1])
     assert found.pop("elkai_imported") is False
-    assert set(found) == {*REGISTRY, "clustered_lkh", "matrix_lkh"}
+    assert set(found) == {*REGISTRY, "clustered_lkh", "matrix_lkh", "table_angle_order"}
     for name, result in found.items():
         assert result["valid"], (name, result["errors"])
         assert result["tsp"] == "ortools", name
