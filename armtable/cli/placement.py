@@ -21,6 +21,7 @@ import sys
 
 from armtable.cli.args import MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.fileio import InputError, check_output_dir
+from armtable.planners.ordering.tsp import TSP_BACKENDS
 
 __all__ = ["register"]
 
@@ -135,5 +136,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-kicks", type=integer(0, 10**9), help="joint: stop after this many kicks")
     p.add_argument("--collision", choices=["certified", "sampled"], help="what a collision-free move is (as solve)")
     p.add_argument("--margin", type=real(0.0, MAX_MARGIN), help="certified: clearance (m) of the links")
+    p.add_argument("--tsp", choices=TSP_BACKENDS, help="the solver of every TSP step (as solve): lkh or ortools")
     p.add_argument("--quiet", action="store_true", help="no per-evaluation progress lines")
     p.set_defaults(func=_cmd_place_base)

@@ -153,7 +153,8 @@ def _solve_options(args: argparse.Namespace) -> object:
     if args.start_method == "none" and args.no_matrix_start and args.start_order is None:
         reason = "none with --no-matrix-start leaves no start: give --start-order FILE"
         raise InputError(where, "--start-method", reason)
-    fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known}
+    # A command without one of these flags (place-base has no --time-model) leaves the default.
+    fields = {name: getattr(args, name) for name in _COMMON_FIELDS if name in known and hasattr(args, name)}
     if args.no_matrix_start:
         fields["matrix_start"] = False
     if args.start_order is not None:
