@@ -22,6 +22,7 @@ import sys
 from armtable.cli.args import MAX_SEED, MAX_TIME_LIMIT, integer, real
 from armtable.planners.cell.timing import TIME_MODELS
 from armtable.planners.fileio import InputError, check_output_dir
+from armtable.planners.ordering.tsp import TSP_BACKENDS
 
 __all__ = ["register"]
 
@@ -138,5 +139,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--margin", type=real(0.0, MAX_MARGIN), help="certified: clearance (m) of the links")
     p.add_argument("--time-model", choices=list(TIME_MODELS), default="velocity",
                    help="move time each evaluation minimises: velocity (eq. 3; default) or trapezoid (as solve)")
+    p.add_argument("--tsp", choices=TSP_BACKENDS, help="the solver of every TSP step (as solve): lkh or ortools")
     p.add_argument("--quiet", action="store_true", help="no per-evaluation progress lines")
     p.set_defaults(func=_cmd_place_base)

@@ -66,6 +66,7 @@ from typing import Any
 import numpy as np
 
 from armtable.planners.cell.timing import check_time_model
+from armtable.planners.ordering import check_tsp
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, build_graph, dijkstra_search
@@ -98,6 +99,8 @@ class GtspOptions:
     solution_limit : stop the routing search after this many solutions (None: no limit).
     collisions : ``"penalty"`` or ``"remove"``, the encoding of colliding moves.
     time_model : the move time of the arcs and of DM (:mod:`armtable.planners.cell.timing`).
+    tsp : the TSP backend: ``"ortools"`` only (the method is OR-Tools routing and never runs LKH;
+        the field is there so that every method takes ``tsp`` and records it).
     """
 
     time_limit: float = 30.0
@@ -107,9 +110,12 @@ class GtspOptions:
     solution_limit: int | None = None
     collisions: str = "penalty"
     time_model: str = "velocity"
+    tsp: str = "ortools"
 
     def __post_init__(self) -> None:
         check_time_model(self.time_model)
+        if check_tsp(self.tsp) != "ortools":
+            raise ValueError(f"gtsp is OR-Tools routing and never runs LKH: tsp must be 'ortools', got {self.tsp!r}")
 
 
 _FINE_STEP_DEG = float(np.rad2deg(FINE_STEP))
@@ -279,6 +285,7 @@ def solve_gtsp(
     seed: int = 0,
     solution_limit: int | None = None,
     collisions: str = "penalty",
+    tsp: str = "ortools",
     graph: SearchGraph | None = None,
     time_model: str = "velocity",
 ) -> Solution:
@@ -291,8 +298,10 @@ def solve_gtsp(
     ``collisions`` is the encoding of colliding moves, ``"penalty"`` (default) or ``"remove"``
     (see the module docstring). ``graph``: a prebuilt :func:`~armtable.planners.search.build_graph`
     of ``instance`` (None: built here) timing moves under ``time_model``
-    (:mod:`armtable.planners.cell.timing`).
+    (:mod:`armtable.planners.cell.timing`). ``tsp`` must be ``"ortools"``: the routing solver is
+    the method (it never runs LKH).
     """
+    GtspOptions(tsp=tsp)  # checks tsp
     ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
     graph = build_graph(instance, time_model=check_time_model(time_model)) if graph is None else graph
@@ -311,6 +320,7 @@ def solve_gtsp(
         "seed": seed,
         "solution_limit": solution_limit,
         "collisions": collisions,
+        "tsp": tsp,
         "collision": graph.collision,
         "margin": graph.margin,
         "time_model": graph.time_model,
