@@ -42,8 +42,10 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
+from armtable.planners.cell.timing import check_time_model
 from armtable.planners.fileio import InputError
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.ordering import DEFAULT_TSP, check_tsp
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SPIN_STEP, SearchGraph, build_graph, dijkstra_search
 from armtable.planners.search.graph import finish_path
@@ -75,8 +77,11 @@ class ExactOptions:
         most 60 s.
     expand : moves of a goal pair checked with the first colliding move of that pair (doubled
         each time the pair collides again, up to ``max_expand``).
-    spin_step, collision, margin : the graph's, as in
-        :class:`~armtable.planners.methods.paper.SolverOptions`.
+    spin_step, collision, margin, time_model : the graph's, as in
+        :class:`~armtable.planners.methods.paper.SolverOptions` (any time model: its move times are
+        symmetric and obey the triangle inequality, which the pruning needs).
+    tsp : the TSP backend of the upper start (``"lkh"`` or ``"ortools"``; with ``upper_start="none"``
+        exact runs no TSP at all).
     """
 
     time_limit: float = 1200.0
@@ -88,8 +93,12 @@ class ExactOptions:
     spin_step: float = SPIN_STEP
     collision: str = "certified"
     margin: float = 0.0
+    time_model: str = "velocity"
+    tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        check_tsp(self.tsp)
+        check_time_model(self.time_model)
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
         if self.upper_start not in UPPER_STARTS:
@@ -126,9 +135,13 @@ class ExactSolver:
         self.instance = instance
         self.options = opts = options or ExactOptions()
         if graph is None:
-            graph = build_graph(instance, spin_step=opts.spin_step, collision=opts.collision, margin=opts.margin)
-        elif (graph.collision, graph.margin, graph.spin_step) != (opts.collision, opts.margin, opts.spin_step):
-            raise ValueError("the graph was built with another collision mode, margin or spin step than the options'")
+            graph = build_graph(instance, spin_step=opts.spin_step, collision=opts.collision, margin=opts.margin,
+                                time_model=opts.time_model)  # fmt: skip
+        elif (graph.collision, graph.margin, graph.spin_step, graph.time_model) != (
+            opts.collision, opts.margin, opts.spin_step, opts.time_model
+        ):  # fmt: skip
+            raise ValueError("the graph was built with another collision mode, margin, spin step or time model than "
+                             "the options'")  # fmt: skip
         self.graph = graph
         n = instance.n_goals
         self.offsets = np.concatenate([[0], np.cumsum([len(graph.vertices(g)) for g in range(n)])]).astype(np.int64)
@@ -175,7 +188,8 @@ class ExactSolver:
         limit = opts.upper_time_limit or min(opts.time_limit / 4, 60.0)
         limit = max(min(limit, deadline - time.perf_counter()), 1e-3)
         start_opts = SolverOptions(method=opts.upper_start, time_limit=limit, seed=opts.seed, spin_step=opts.spin_step,
-                                   via_points=False, collision=opts.collision, margin=opts.margin)  # fmt: skip
+                                   via_points=False, collision=opts.collision, margin=opts.margin,
+                                   time_model=opts.time_model, tsp=opts.tsp)  # fmt: skip
         solution = Solver(self.instance, start_opts, self.graph).solve()
         return solution if solution.feasible else None
 

@@ -2,7 +2,8 @@
 
 1. Goals are clustered by workpiece face; the clusters are ordered by 2-opt on their mean
    vectors (the reference TSP); consecutive clusters are connected by the mean-vector rule;
-   goals inside a cluster are ordered by LKH with fixed end points (:mod:`armtable.planners.ordering`).
+   goals inside a cluster are ordered by LKH with fixed end points (:mod:`armtable.planners.ordering`;
+   ``tsp="ortools"``: by OR-Tools routing instead, LKH-free).
 2. For that order, the configurations are found by one of the six methods of Table II
    (:data:`METHODS`) over the layered graph (:mod:`armtable.planners.search`).
 3. New cluster orders are proposed by 2-opt (segment reversals of the cluster sequence) and
@@ -25,7 +26,15 @@ from typing import Any
 import numpy as np
 
 from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.ordering import cluster_by_face, clustered_order, order_clusters, two_opt_neighbours
+from armtable.planners.cell.timing import check_time_model
+from armtable.planners.ordering import (
+    DEFAULT_TSP,
+    check_tsp,
+    cluster_by_face,
+    clustered_order,
+    order_clusters,
+    two_opt_neighbours,
+)
 from armtable.planners.problem.candidates import FINE_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import (
@@ -83,6 +92,8 @@ class SolverOptions:
     one_branch : keep one IK branch per table angle (the paper's setting; the branch with the
         quickest move from home) instead of every branch.
     seed : seed of LKH inside the clusters.
+    tsp : the TSP backend of the paths inside the clusters: ``"lkh"`` (LKH through elkai) or
+        ``"ortools"`` (OR-Tools routing; LKH-free, elkai is not imported).
     max_orders : stop after this many orders (None: no limit).
     spin_step : sampling step (rad) of the tool spin of goals marked ``free_spin``.
     via_points : when a move has no collision-free straight line at all, route it through a
@@ -91,6 +102,8 @@ class SolverOptions:
     collision : ``"certified"`` (every configuration of a move; the default) or ``"sampled"``
         (the paper's 1-degree samples): what a collision-free move is (:mod:`armtable.planners.cell.moves`).
     margin : clearance (m) every arm link but the tool keeps from the table side (certified only).
+    time_model : ``"velocity"`` (eq. 3, the paper's; the default) or ``"trapezoid"`` (the cell's
+        joint accelerations too): the move time every search minimises (:mod:`armtable.planners.cell.timing`).
     """
 
     method: str = "rs_dm1"
@@ -102,8 +115,11 @@ class SolverOptions:
     via_points: bool = True
     collision: str = "certified"
     margin: float = 0.0
+    time_model: str = "velocity"
+    tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
+        check_tsp(self.tsp)
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; known: {list(METHODS)}")
         if not self.time_limit > 0:
@@ -111,6 +127,7 @@ class SolverOptions:
         if not 0 < self.spin_step <= 2 * np.pi:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
         check_collision_mode(self.collision, self.margin)
+        check_time_model(self.time_model)
 
 
 class Solver:
@@ -131,13 +148,16 @@ class Solver:
         if graph is None:
             opts = self.options
             graph = build_graph(instance, self.method.step, opts.spin_step, collision=opts.collision,
-                                margin=opts.margin)  # fmt: skip
+                                margin=opts.margin, time_model=opts.time_model)  # fmt: skip
         elif not np.allclose(np.diff(graph.candidates.angles[:2]), self.method.step) or (
             graph.spin_step != self.options.spin_step
         ):
             raise ValueError("the graph was built with another table step or spin step than the method's")
         elif (graph.collision, graph.margin) != (self.options.collision, self.options.margin):
             raise ValueError("the graph was built with another collision mode or margin than the method's")
+        elif graph.time_model != self.options.time_model:
+            raise ValueError(f"the graph times moves with the {graph.time_model} model, the method with "
+                             f"{self.options.time_model}")  # fmt: skip
         self.graph = graph
         self.candidates = graph.candidates
         self.angles = graph.candidates.angles
@@ -207,11 +227,12 @@ class Solver:
         return order_clusters(means, inst.home_tcp_in_object())
 
     def order_for(self, cluster_order: Sequence[int]) -> np.ndarray:
-        """The goal order (indices) of a cluster order, by the paper's connecting rule and LKH."""
+        """The goal order (indices) of a cluster order, by the paper's connecting rule and a TSP path
+        (LKH, or OR-Tools with ``tsp="ortools"``) inside each cluster."""
         inst = self.instance
         return clustered_order(
             inst.goal_positions(), inst.faces(), inst.home_tcp_in_object(), cluster_order=list(cluster_order),
-            seed=self.options.seed,
+            seed=self.options.seed, tsp=self.options.tsp,
         )  # fmt: skip
 
     def _note_failure(self, order: Sequence[int], result: SearchResult) -> None:
