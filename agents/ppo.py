@@ -82,7 +82,7 @@ class PPOConfig:
     policy : one of :data:`POLICIES`: ``"attention"`` (GoalOrdering), ``"slots"`` (TableAngle) or ``"mlp"``;
         ``"auto"``: attention for GoalOrdering, slots for TableAngle.
     distribution : ``"paper"`` (even faces, fixed tool spin) or ``"mixed"`` (see :func:`training_generator`).
-    imitation_episodes / imitation_epochs / imitation_lr : behaviour cloning of a teacher before
+    imitation_episodes / imitation_epochs / imitation_lr / imitation_batch_size : behaviour cloning of a teacher before
         PPO (attention and slots policies; 0 episodes: none): ``greedy_move`` in GoalOrdering,
         DM's placement in TableAngle (:func:`armtable.envs.table_angle.dm_action`).
     dagger_rounds : DAgger rounds after the cloning: ``imitation_episodes // 2`` episodes of
@@ -120,6 +120,7 @@ class PPOConfig:
     imitation_episodes: int = 256
     imitation_epochs: int = 8
     imitation_lr: float = 1e-3
+    imitation_batch_size: int = 256
     dagger_rounds: int = 2
     check_quickest: bool = True
     embed_dim: int = 64
@@ -142,7 +143,8 @@ class PPOConfig:
         if not 1 <= self.n_goals[0] <= self.n_goals[1] <= self.max_goals:
             raise ValueError(f"n_goals must be a range (low, high), 1 <= low <= high <= max_goals, got {self.n_goals}")
         counts = ("timesteps", "max_goals", "pool_size", "eval_pool_size", "n_envs", "n_steps", "batch_size",
-                  "n_epochs", "eval_freq", "checkpoint_freq", "imitation_epochs", "embed_dim")  # fmt: skip
+                  "n_epochs", "eval_freq", "checkpoint_freq", "imitation_epochs", "imitation_batch_size",
+                  "embed_dim")  # fmt: skip
         for name in counts:
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -333,7 +335,7 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
     demo = collect_demonstrations(train, teach, config.imitation_episodes, seed=config.seed * 100_003,
                                   progress=progress)  # fmt: skip
     stats = pretrain(model.policy, demo, epochs=config.imitation_epochs, lr=config.imitation_lr, seed=config.seed,
-                     progress=progress)  # fmt: skip
+                     batch_size=config.imitation_batch_size, progress=progress)  # fmt: skip
 
     def student(obs: dict[str, np.ndarray], env: Any) -> int:
         return int(model.predict(obs, action_masks=env.unwrapped.action_masks(), deterministic=False)[0])
@@ -343,7 +345,8 @@ def _teacher_and_clone(config: PPOConfig, model: Any, out: Path, validation: _Va
                                       seed=config.seed * 100_003 + 10_000 * round_, actor=student)  # fmt: skip
         demo = merge(demo, more)
         stats = pretrain(model.policy, demo, epochs=max(1, config.imitation_epochs // 2), lr=config.imitation_lr,
-                         seed=config.seed + round_, progress=progress)  # fmt: skip
+                         seed=config.seed + round_, batch_size=config.imitation_batch_size,
+                         progress=progress)  # fmt: skip
     cloned = validation.run(model)
     if progress:
         print(f"cloned policy on the validation pool: mean return {cloned:.4f}", file=sys.stderr, flush=True)

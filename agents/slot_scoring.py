@@ -97,20 +97,29 @@ class SlotScorer(nn.Module):
         self.n_slots = n_slots
         self.latent_dim_pi = n_slots
         self.latent_dim_vf = 3 * hidden
-        self.stage_in = nn.Sequential(nn.Linear(STAGE_FEATURES, hidden), nn.ReLU())
-        self.slot_in = nn.Sequential(nn.Linear(SLOT_FEATURES + hidden, hidden), nn.ReLU(), nn.Linear(hidden, hidden),
-                                     nn.ReLU())  # fmt: skip
+        self.stage_in, self.slot_in = self._encoder(hidden)
+        self.value_stage_in, self.value_slot_in = self._encoder(hidden)  # the critic's own: no shared gradients
         self.score = nn.Linear(hidden, 1)
         nn.init.zeros_(self.score.weight)  # the learned score starts at 0: the prior alone
         nn.init.zeros_(self.score.bias)
         self.log_sharpness = nn.Parameter(torch.tensor(math.log(prior_sharpness)))
 
-    def _encode(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Slot hidden ``(B, C, h)``, stage embedding ``(B, h)``, raw slot features ``(B, C, F)``."""
+    @staticmethod
+    def _encoder(hidden: int) -> tuple[nn.Module, nn.Module]:
+        stage = nn.Sequential(nn.Linear(STAGE_FEATURES, hidden), nn.ReLU())
+        slot = nn.Sequential(nn.Linear(SLOT_FEATURES + hidden, hidden), nn.ReLU(), nn.Linear(hidden, hidden), nn.ReLU())
+        return stage, slot
+
+    def _encode(self, features: torch.Tensor, critic: bool = False) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Slot hidden ``(B, C, h)``, stage embedding ``(B, h)``, raw slot features ``(B, C, F)``.
+
+        ``critic``: through the critic's own encoders (its gradients never reach the actor's).
+        """
         b, c = features.shape[0], self.n_slots
         slots = features[:, : c * SLOT_FEATURES].reshape(b, c, SLOT_FEATURES)
-        stage = self.stage_in(features[:, c * SLOT_FEATURES :])
-        hidden = self.slot_in(torch.cat([slots, stage[:, None, :].expand(b, c, stage.shape[-1])], dim=-1))
+        stage_in, slot_in = (self.value_stage_in, self.value_slot_in) if critic else (self.stage_in, self.slot_in)
+        stage = stage_in(features[:, c * SLOT_FEATURES :])
+        hidden = slot_in(torch.cat([slots, stage[:, None, :].expand(b, c, stage.shape[-1])], dim=-1))
         return hidden, stage, slots
 
     def _logits(self, hidden: torch.Tensor, slots: torch.Tensor) -> torch.Tensor:
@@ -124,15 +133,14 @@ class SlotScorer(nn.Module):
         return torch.cat([stage, mean, peak], dim=-1)
 
     def forward(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        hidden, stage, slots = self._encode(features)
-        return self._logits(hidden, slots), self._value_latent(hidden, stage, slots)
+        return self.forward_actor(features), self.forward_critic(features)
 
     def forward_actor(self, features: torch.Tensor) -> torch.Tensor:
         hidden, _, slots = self._encode(features)
         return self._logits(hidden, slots)
 
     def forward_critic(self, features: torch.Tensor) -> torch.Tensor:
-        hidden, stage, slots = self._encode(features)
+        hidden, stage, slots = self._encode(features, critic=True)
         return self._value_latent(hidden, stage, slots)
 
 

@@ -45,6 +45,10 @@ def main() -> int:
             print(f"bound {ref.name}: {bounds[ref.name]:.4f} s", file=sys.stderr)
         if args.bounds:
             write_json(args.bounds, bounds)
+    # A failed run's row may lack its distribution: take the instance's from its other rows.
+    known = {r["instance"]: r["distribution"] for r in rows if r.get("distribution")}
+    for r in rows:
+        r["distribution"] = r.get("distribution") or known.get(r["instance"], "")
     groups = sorted({r.get("distribution", "") for r in rows})
     for group in groups:
         subset = [r for r in rows if r.get("distribution", "") == group]

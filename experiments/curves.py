@@ -6,7 +6,7 @@ A run directory's ``learning_curve.json`` is a list of points, one per validatio
 ``{"steps", "validation_cost_s", "cost"}`` for the pointer (:mod:`armtable.agents.reinforce`:
 greedy decoding; ``cost`` ``"gm"`` is T, ``"matrix"`` the matrix tour). Baselines drawn as
 horizontal lines come from the run's ``summary.json`` (PPO: ``validation_teacher``, the
-greedy_move teacher on the same validation objects) or are given.
+teacher on the same validation objects: greedy_move in GoalOrdering, DM in TableAngle) or are given.
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def learning_curve_png(run: str | Path, out: str | Path, *, title: str | None = 
 
     A point where some validation objects did not finish (``finished`` < 1) is drawn hollow and
     labelled with the share finished (its T is the mean over the finished ones). ``baselines``:
-    label -> T (s), drawn as dashed lines beside the run's own (greedy_move's on PPO runs).
+    label -> T (s), drawn as dashed lines beside the run's own (the teacher's on PPO runs).
     """
     from matplotlib.figure import Figure
 
@@ -60,7 +60,8 @@ def learning_curve_png(run: str | Path, out: str | Path, *, title: str | None = 
     teacher = summary.get("validation_teacher", {})
     if isinstance(teacher, dict) and "mean_working_time_s" in teacher:
         share = teacher.get("finished", 1.0)
-        label = "greedy_move (teacher)" + ("" if share >= 1 else f", {share:.0%} finished")
+        name = "DM" if summary.get("env") == "table_angle" else "greedy_move"  # the teacher of each env
+        label = f"{name} (teacher)" + ("" if share >= 1 else f", {share:.0%} finished")
         lines.setdefault(label, float(teacher["mean_working_time_s"]))
     fig = Figure(figsize=(7.0, 4.2), layout="constrained")
     ax = fig.subplots()

@@ -236,7 +236,7 @@ def test_spaces_round_trip_through_their_plain_description():
         space_from_plain({**plain, "spaces": [["a", {"type": "Discrete", "n": 11, "start": 0}]]}, limit=10)
 
 
-def _policy_state() -> dict:  # a MultiInputPolicy's file (the GoalOrdering agent's is a GoalAttentionPolicy)
+def _policy_state() -> dict:  # a SlotScoringPolicy's file (the GoalOrdering agent's is a GoalAttentionPolicy)
     return torch.load(policy_path(ZIPS["table_angle"]), map_location="cpu", weights_only=True)
 
 
@@ -247,14 +247,14 @@ def _policy_state() -> dict:  # a MultiInputPolicy's file (the GoalOrdering agen
         (lambda s: s.pop("num_timesteps"), "num_timesteps: missing from the policy file"),
         (lambda s: s.update(policy_class="MlpPolicy"), "policy_class: unknown 'MlpPolicy'; known: Multi"),
         (lambda s: s.update(policy_kwargs={"net_arch": [10**9]}), "policy_kwargs: a size larger than"),
-        (lambda s: s.update(policy_kwargs={"bogus": 1}), "policy_kwargs: do not build a MultiInputPolicy (TypeError"),
+        (lambda s: s.update(policy_kwargs={"bogus": 1}), "policy_kwargs: do not build a SlotScoringPolicy (TypeError"),
         (lambda s: s["action_space"].update(n=10**12), "action_space.n: expected an integer in [1, "),
         (lambda s: s["observation_space"]["spaces"][0][1].update(dtype="object"), "observation_space.action_mask"
                                                                                  ".dtype: expected one of"),
         (lambda s: s["observation_space"]["spaces"][0][1].update(shape=[74]), "observation_space.action_mask.low: "
                                                                              "expected a tensor of shape [74]"),
         (lambda s: s["observation_space"].update(type="Tuple"), "observation_space.type: expected Dict, Box"),
-        (lambda s: s["state_dict"].pop("action_net.bias"), "state_dict: does not fit the policy"),
+        (lambda s: s["state_dict"].pop("mlp_extractor.score.bias"), "state_dict: does not fit the policy"),
         (lambda s: s.update(state_dict={"w": 1}), "state_dict: expected a non-empty dict of named tensors"),
         (lambda s: s.update(num_timesteps=-1), "num_timesteps: expected a count, got -1"),
     ],

@@ -74,3 +74,55 @@ def test_untrained_policy_is_gm_rule_and_its_weights_do_not_depend_on_the_padded
     times = np.where(mask, obs_a["candidate_move_time"], np.inf)
     assert np.argmax(la) == np.argmin(times)
     assert np.all(la[~mask] < -1e7)
+
+
+def test_cloning_dm_beats_random_and_gm_rule_on_a_tiny_fixed_set():
+    """A few epochs of behaviour cloning of dm_action on two tiny objects: the clone agrees with the teacher more
+    often than the untrained policy (GM's rule), and its deterministic T on them is no worse than GM's rule and
+    below a random policy's."""
+    from armtable.agents.imitation import collect_demonstrations, pretrain
+
+    instances = [random_instance(6, np.random.default_rng(s)) for s in (21, 22)]
+    env = gym.make("armtable/TableAngle-v0", generator=FixedInstanceGenerator(instances), max_goals=6)
+    demo = collect_demonstrations(env, dm_action, 8, seed=0)
+    policy = _policy(env)
+
+    def agreement() -> float:
+        rows = ({k: v[i] for k, v in demo.obs.items()} for i in range(len(demo)))
+        hits = [int(np.argmax(_logits(policy, obs, demo.masks[i]))) == demo.actions[i] for i, obs in enumerate(rows)]
+        return float(np.mean(hits))
+
+    before = agreement()
+    assert before < 1.0  # DM's placement is not GM's rule here: there is something to learn
+    pretrain(policy, demo, epochs=40, lr=3e-3, batch_size=32, seed=0)
+    assert agreement() > before
+
+    def mean_time(act) -> float:
+        times = []
+        for instance in instances:
+            obs, info = env.reset(options={"instance": instance})
+            done = False
+            while not done:
+                obs, _, done, truncated, info = env.step(int(act(obs, env)))
+                done = done or truncated
+            times.append(info["solution"]["working_time_s"] if "solution" in info else 100.0)
+        return float(np.mean(times))
+
+    def clone(obs, e):
+        mask = e.unwrapped.action_masks()
+        return int(np.argmax(_logits(policy, obs, mask)))
+
+    def gm_rule(obs, e):
+        mask = e.unwrapped.action_masks()
+        return int(np.argmin(np.where(mask, obs["candidate_move_time"], np.inf)))
+
+    rng = np.random.default_rng(0)
+
+    def random_policy(obs, e):
+        return int(rng.choice(np.flatnonzero(e.unwrapped.action_masks())))
+
+    dm = mean_time(lambda obs, e: dm_action(e))
+    learned = mean_time(clone)
+    assert learned <= mean_time(gm_rule) + 1e-9
+    assert learned < np.mean([mean_time(random_policy) for _ in range(3)])
+    assert dm <= learned + 1e-9
