@@ -41,11 +41,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.cell.timing import check_time_model
 from armtable.planners.fileio import InputError
+from armtable.planners.methods.checks import check_search_options
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
-from armtable.planners.ordering import DEFAULT_TSP, check_tsp
+from armtable.planners.ordering import DEFAULT_TSP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SPIN_STEP, SearchGraph, build_graph, dijkstra_search
 from armtable.planners.search.graph import finish_path
@@ -97,10 +96,7 @@ class ExactOptions:
     tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
-        check_tsp(self.tsp)
-        check_time_model(self.time_model)
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
+        check_search_options(self)
         if self.upper_start not in UPPER_STARTS:
             raise ValueError(f"upper_start must be one of {list(UPPER_STARTS)}, got {self.upper_start!r}")
         if self.upper_time_limit is not None and not self.upper_time_limit > 0:
@@ -109,7 +105,6 @@ class ExactOptions:
             raise ValueError(f"need 1 <= expand <= max_expand, got {self.expand} and {self.max_expand}")
         if not 0 < self.spin_step <= 2 * np.pi:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
-        check_collision_mode(self.collision, self.margin)
 
 
 def check_size(instance: Instance) -> None:

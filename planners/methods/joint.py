@@ -58,10 +58,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.cell.timing import check_time_model
+from armtable.planners.methods.checks import check_search_options
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
-from armtable.planners.ordering import DEFAULT_TSP, check_tsp, matrix_tour_order
+from armtable.planners.ordering import DEFAULT_TSP, matrix_tour_order
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search
 from armtable.planners.search.matrix import goal_distance_matrix
@@ -114,9 +113,7 @@ class JointOptions:
     tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
-        check_tsp(self.tsp)
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
+        check_search_options(self)
         if self.start_method not in START_METHODS:
             raise ValueError(f"start_method must be one of {list(START_METHODS)}, got {self.start_method!r}")
         if self.start_time_limit is not None and not self.start_time_limit > 0:
@@ -136,8 +133,6 @@ class JointOptions:
                 raise ValueError(f"{name} must be >= 0, got {value}")
         if self.window < 2:
             raise ValueError(f"window must be >= 2 positions, got {self.window}")
-        check_collision_mode(self.collision, self.margin)
-        check_time_model(self.time_model)
 
 
 class OrderTables:

@@ -25,11 +25,9 @@ from typing import Any
 
 import numpy as np
 
-from armtable.planners.cell.moves import check_collision_mode
-from armtable.planners.cell.timing import check_time_model
+from armtable.planners.methods.checks import check_search_options
 from armtable.planners.ordering import (
     DEFAULT_TSP,
-    check_tsp,
     cluster_by_face,
     clustered_order,
     order_clusters,
@@ -119,15 +117,11 @@ class SolverOptions:
     tsp: str = DEFAULT_TSP
 
     def __post_init__(self) -> None:
-        check_tsp(self.tsp)
+        check_search_options(self)
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; known: {list(METHODS)}")
-        if not self.time_limit > 0:
-            raise ValueError(f"time_limit must be > 0 s, got {self.time_limit}")
         if not 0 < self.spin_step <= 2 * np.pi:
             raise ValueError(f"spin_step must be in (0, 2 pi] rad, got {self.spin_step}")
-        check_collision_mode(self.collision, self.margin)
-        check_time_model(self.time_model)
 
 
 class Solver:
