@@ -26,7 +26,8 @@ ratios, not seconds):
   every 10th object's also through ``armtable verify``; counts per emitter (emitted, valid,
   infeasible, invalid, crashed), every run in ``benchmarks/results/emitted_verify.json``.
   ``--workers 2`` runs the objects in two processes (2134 s on 2 shared, busy cores). N stops at 15
-  because free-spin objects dominate: all 18 emitters on one of 19 goals take about 6 CPU minutes.
+  because free-spin objects dominate: all 18 emitters (of 0.4; 0.5 adds ``exact``) on one of 19 goals
+  take about 6 CPU minutes.
 - ``warm_start``: target (d) of issue 16: ``joint`` warm-started from a given order for 30 s
   (``start_method="none"``, no matrix start: all of its time is local search from that order)
   against ``joint`` from its own starts for 60 s, on obj1..obj6; T of each, ratio cold / warm
