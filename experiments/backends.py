@@ -102,6 +102,9 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
                 p.terminate()
     for p in processes:
         p.join(timeout=10)
+        if p.is_alive():  # SIGTERM not acted on within 10 s (a busy machine): SIGKILL, then reap
+            p.kill()
+            p.join(timeout=10)
     # The pool's manager thread also joins its workers; wait for it, so that no worker is left
     # unreaped when this returns (a worker reaped by that thread alone stays listed as a child).
     pool.shutdown(wait=True)
