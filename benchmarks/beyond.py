@@ -8,7 +8,7 @@
 For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
 of ``joint`` (order and configurations together, within ``--time-limit``), of the peers RoboTSP
 (LKH over all goals, then DM) and GTSP (OR-Tools routing, ``--gtsp-limit`` s, then DM), the
-Held-Karp lower bound and every gap to it. ``--random K`` adds K random objects (N = 25..75).
+free-move lower bound (``armtable bound``'s) and every gap to it. ``--random K`` adds K random objects (N = 25..75).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def main() -> int:
         start = time.perf_counter()
         gtsp = solve_gtsp(inst, time_limit=args.gtsp_limit)
         gtsp_calc = time.perf_counter() - start
-        bound = instance_bound(inst, upper=joint.working_time)
+        bound = instance_bound(inst, upper=joint.working_time, kind="free")
         valid = verify_solution(inst, joint.to_dict()).valid
         gain = 1.0 - joint.working_time / paper[best_method][0]
         row = {

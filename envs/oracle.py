@@ -168,10 +168,7 @@ class Oracle:
         key = (goal, next_goal)
         if key not in self._next_min:
             qa, qb = self.graph.vertices(goal), self.graph.vertices(next_goal)
-            out = np.empty(len(qa))
-            for lo in range(0, len(qa), 64):  # bounded temporaries: (64, V_b, 7)
-                out[lo : lo + 64] = self.graph.move_time(qa[lo : lo + 64, None], qb[None]).min(axis=1)
-            self._next_min[key] = out
+            self._next_min[key] = self.graph.pairwise_move_time(qa, qb).min(axis=1)
         return self._next_min[key]
 
     def order(self, order_fn: Callable[[Instance], Sequence[int]]) -> np.ndarray:

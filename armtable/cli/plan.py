@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 from armtable.cli.args import MAX_GOALS, MAX_SEED, MAX_TIME_LIMIT, integer, real
+from armtable.planners.bound import BOUND_KINDS, FREE_MOVE_BUDGET
 from armtable.planners.cell.moves import MAX_MARGIN
 from armtable.planners.cell.timing import TIME_MODELS
 from armtable.planners.fileio import InputError, check_output_dir, check_output_file
@@ -210,9 +211,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         )
         return 3
     if not args.no_bound and "lower_bound_s" not in solution.stats:  # the method's own bound (exact's) stands
-        from armtable.planners.bound import gap_stats, lower_bound
+        from armtable.planners.bound import SOLVE_BOUND_BUDGET, free_move_bound, gap_stats
 
-        solution.stats.update(gap_stats(lower_bound(graph, upper=solution.working_time), solution.working_time))
+        bound = free_move_bound(graph, upper=solution.working_time, max_moves=SOLVE_BOUND_BUDGET)
+        solution.stats.update(gap_stats(bound, solution.working_time))
     write_json(args.out, solution.to_dict())
     stats = solution.stats
     gap = f", {100 * stats['gap_to_lower_bound']:.1f} % above the bound" if "gap_to_lower_bound" in stats else ""
@@ -227,21 +229,32 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _cmd_bound(args: argparse.Namespace) -> int:
     from armtable.planners.bound import instance_bound
+    from armtable.planners.cell.moves import check_collision_mode
 
+    margin = 0.0 if args.margin is None else args.margin
+    try:
+        check_collision_mode(args.collision, margin)
+    except ValueError as exc:
+        raise InputError("<command line>", "--margin", str(exc)) from None
     if args.out:
         check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
-    start = time.perf_counter()
-    bound = instance_bound(instance, time_model=args.time_model)
-    took = time.perf_counter() - start
+    bound = instance_bound(instance, time_model=args.time_model, kind=args.kind, collision=args.collision,
+                           margin=margin, max_moves=args.max_moves, progress=stderr_progress)  # fmt: skip
+    what = ("Held-Karp bound on the cheapest-move matrix" if args.kind == "cheapest" else
+            f"Held-Karp bound on the cheapest-free-move matrix, {args.collision} moves, "
+            f"{bound.moves_examined:,} moves examined, {'converged' if bound.converged else 'budget or Ctrl-C'}")
     print(f"{instance.name} (N={instance.n_goals}): T >= {bound.value:.4f} s "
-          f"(Held-Karp bound on the cheapest-move matrix, {args.time_model} model; {took:.1f} s)")  # fmt: skip
+          f"({what}; {args.time_model} model; {bound.calc_time:.1f} s)")  # fmt: skip
     if args.out:
         from armtable.planners.fileio import write_json
 
         write_json(args.out, {"format": "armtable-bound/1", "instance": instance.name, "lower_bound_s": bound.value,
-                              "method": "held_karp_cheapest_move", "time_model": args.time_model,
-                              "calc_time_s": took})  # fmt: skip
+                              "method": bound.method, "time_model": args.time_model, "calc_time_s": bound.calc_time,
+                              "collision": args.collision if args.kind == "free" else None,
+                              "margin_m": margin if args.kind == "free" else None,
+                              "moves_examined": bound.moves_examined, "exact_entries": bound.exact_entries,
+                              "converged": bound.converged})  # fmt: skip
     return 0
 
 
@@ -415,6 +428,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--out", help="also write the bound as JSON")
     b.add_argument("--time-model", choices=list(TIME_MODELS), default="velocity",
                    help="move time of the bound: velocity (eq. 3; default) or trapezoid")  # fmt: skip
+    b.add_argument("--kind", choices=list(BOUND_KINDS), default="free",
+                   help="free (Held-Karp on the cheapest collision-free move between two goals, refined lazily;"
+                   " the default) or cheapest (on the cheapest move, collisions ignored: instant, weak)")  # fmt: skip
+    b.add_argument("--max-moves", type=integer(1, 10**10), default=FREE_MOVE_BUDGET,
+                   help=f"free: budget of moves examined (deterministic; default {FREE_MOVE_BUDGET:,}); Ctrl-C"
+                   " also stops it, keeping the bound reached")  # fmt: skip
+    b.add_argument("--collision", choices=["certified", "sampled"], default="certified",
+                   help="free: what a collision-free move is (as solve's; default certified)")
+    b.add_argument("--margin", type=real(0.0, MAX_MARGIN), help="free, certified: clearance (m), as solve's")
     b.set_defaults(func=_cmd_bound)
 
     v = sub.add_parser("verify", help="check a solution independently (python-fcl collisions, FK, limits, T)")

@@ -30,8 +30,17 @@ in the two ends and is 0 for no move, so the searches stay exact and the bounds 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-__all__ = ["TIME_MODELS", "check_time_model", "move_time", "path_profile", "time_terms", "trapezoid_time"]
+__all__ = [
+    "TIME_MODELS",
+    "check_time_model",
+    "move_time",
+    "pairwise_move_time",
+    "path_profile",
+    "time_terms",
+    "trapezoid_time",
+]
 
 #: The time models, the default first.
 TIME_MODELS: tuple[str, ...] = ("velocity", "trapezoid")
@@ -77,6 +86,45 @@ def move_time(
     if max_acceleration is None:
         raise ValueError("the trapezoid time model needs max_acceleration")
     return trapezoid_time(*time_terms(d, max_speed, max_acceleration))
+
+
+@njit(cache=True)
+def _pairwise(q_a, q_b, max_speed, max_acceleration, trapezoid):
+    """:func:`move_time` of every pair of rows, the same floating-point operations in the same order."""
+    out = np.empty((q_a.shape[0], q_b.shape[0]))
+    for i in range(q_a.shape[0]):
+        for j in range(q_b.shape[0]):
+            u, w = 0.0, 0.0
+            for k in range(q_a.shape[1]):
+                d = abs(q_a[i, k] - q_b[j, k])
+                u = max(u, d / max_speed[k])
+                if trapezoid:
+                    w = max(w, d / max_acceleration[k])
+            if trapezoid:
+                m = max(u, np.sqrt(w))
+                out[i, j] = m + w / m if m > 0 else 0.0
+            else:
+                out[i, j] = u
+    return out
+
+
+def pairwise_move_time(
+    q_a: np.ndarray, q_b: np.ndarray, max_speed: np.ndarray, max_acceleration: np.ndarray | None = None,
+    time_model: str = "velocity",
+) -> np.ndarray:
+    """``(A, B)`` times (s) of the moves between every row of ``q_a`` (``(A, 7)``, rad) and of ``q_b`` (``(B, 7)``).
+
+    Bit for bit :func:`move_time` of ``q_a[:, None] - q_b[None]`` (compiled, without the ``(A, B, 7)``
+    temporary); ``max_speed``, ``max_acceleration``: ``(7,)``.
+    """
+    check_time_model(time_model)
+    trapezoid = time_model == "trapezoid"
+    if trapezoid and max_acceleration is None:
+        raise ValueError("the trapezoid time model needs max_acceleration")
+    speed = np.ascontiguousarray(max_speed, dtype=float)
+    accel = speed if max_acceleration is None else np.ascontiguousarray(max_acceleration, dtype=float)
+    return _pairwise(np.ascontiguousarray(q_a, dtype=float), np.ascontiguousarray(q_b, dtype=float), speed, accel,
+                     trapezoid)  # fmt: skip
 
 
 def path_profile(

@@ -202,7 +202,7 @@ def configuration_tour(
     goals = [HOME, *order]
     verts = [0, *(int(v) for v in vertices)]
     q = np.array([graph.vertices(g)[v] for g, v in zip(goals, verts, strict=True)])
-    cost = graph.move_time(q[:, None, :], q[None, :, :])
+    cost = graph.pairwise_move_time(q, q)
     a, b = np.triu_indices(len(goals), 1)
     hit = graph.check_moves(
         [(goals[i], verts[i], goals[j], verts[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]

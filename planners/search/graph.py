@@ -25,7 +25,7 @@ import numpy as np
 from armtable.planners.cell.collision import CellBoxes, configurations_collide
 from armtable.planners.cell.model import Cell
 from armtable.planners.cell.moves import check_collision_mode, moves_collide_in_mode
-from armtable.planners.cell.timing import check_time_model, move_time
+from armtable.planners.cell.timing import check_time_model, move_time, pairwise_move_time
 from armtable.planners.problem.candidates import FINE_STEP, CandidateSet, goal_candidates, table_angles
 from armtable.planners.problem.instance import Instance
 
@@ -182,6 +182,14 @@ class SearchGraph:
         """Time (s) of the straight moves ``q_a -> q_b`` (``(..., 7)``, broadcast) under the graph's time model."""
         return move_cost(q_a, q_b, self.cell.max_speed, self.cell.max_acceleration, self.time_model)
 
+    def pairwise_move_time(self, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        """``(A, B)`` times (s) of the moves between every row of ``q_a`` (``(A, 7)``) and of ``q_b`` (``(B, 7)``).
+
+        Bit for bit ``move_time(q_a[:, None], q_b[None])``, compiled
+        (:func:`~armtable.planners.cell.timing.pairwise_move_time`).
+        """
+        return pairwise_move_time(q_a, q_b, self.cell.max_speed, self.cell.max_acceleration, self.time_model)
+
     def vertices(self, goal: int) -> np.ndarray:
         """``(V, 7)`` configurations of ``goal`` (``HOME``: the home configuration; ``VIA``: via points)."""
         if goal == HOME:
@@ -205,7 +213,7 @@ class SearchGraph:
         """``(V_a, V_b)`` move times between all vertices of two goals (cached)."""
         key = (goal_a, goal_b)
         if key not in self._costs:
-            self._costs[key] = self.move_time(self.vertices(goal_a)[:, None, :], self.vertices(goal_b)[None, :, :])
+            self._costs[key] = self.pairwise_move_time(self.vertices(goal_a), self.vertices(goal_b))
         return self._costs[key]
 
     def state(self, goal_a: int, goal_b: int) -> np.ndarray:
@@ -230,11 +238,14 @@ class SearchGraph:
         return moves_collide_in_mode(self.cell, q_a, q_b, collision=self.collision, margin=self.margin,
                                      boxes=self._boxes)  # fmt: skip
 
-    def check(self, requests: Sequence[tuple[int, int, np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+    def check(
+        self, requests: Sequence[tuple[int, int, np.ndarray, np.ndarray]], distinct: bool = False
+    ) -> list[np.ndarray]:
         """Collision verdicts for batches of moves ``(goal_a, goal_b, idx_a, idx_b)``.
 
         Returns, per request, a bool array (True = collides). Moves not checked before are
         checked together in one call of the graph's move check (:mod:`armtable.planners.cell.moves`).
+        ``distinct``: the caller promises that no request repeats a move, so none is deduplicated.
         """
         pending_a, pending_b, where = [], [], []
         for r, (ga, gb, ia, ib) in enumerate(requests):
@@ -243,7 +254,7 @@ class SearchGraph:
             todo = np.flatnonzero(st == 0)
             if len(todo):
                 pairs = np.stack([ia[todo], ib[todo]], axis=1)
-                if len(todo) > 1:  # each unknown pair once, even if a request repeats it
+                if len(todo) > 1 and not distinct:  # each unknown pair once, even if a request repeats it
                     pairs = np.unique(pairs, axis=0)
                 pending_a.append(self.vertices(ga)[pairs[:, 0]])
                 pending_b.append(self.vertices(gb)[pairs[:, 1]])

@@ -11,7 +11,7 @@ from numba import njit, prange
 
 from armtable.planners.search.graph import SearchGraph
 
-__all__ = ["goal_distance_matrix"]
+__all__ = ["goal_distance_matrix", "pair_move_times"]
 
 
 @njit(cache=True, parallel=True)
@@ -51,6 +51,14 @@ def _min_move_time(by_speed, by_accel, offsets, trapezoid):
         for h in range(g):
             out[g, h] = out[h, g]
     return out
+
+
+def pair_move_times(graph: SearchGraph, goal_a: int, goal_b: int) -> np.ndarray:
+    """``(V_a, V_b)`` move times (s) between every vertex of two goals (``HOME``, ``VIA`` too), uncached.
+
+    The same numbers as :meth:`SearchGraph.cost_matrix`, without keeping the matrix.
+    """
+    return graph.pairwise_move_time(graph.vertices(goal_a), graph.vertices(goal_b))
 
 
 def goal_distance_matrix(graph: SearchGraph) -> np.ndarray:

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from policy_probe import policy_logits
 
 import armtable.envs  # noqa: F401
 from armtable.agents.goal_attention import GoalAttentionPolicy
@@ -23,13 +24,6 @@ def _env(instance, max_goals: int) -> gym.Env:
     return gym.make("armtable/GoalOrdering-v1", generator=FixedInstanceGenerator([instance]), max_goals=max_goals)
 
 
-def _logits(policy: GoalAttentionPolicy, obs: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
-    tensors = {k: torch.as_tensor(v)[None] for k, v in obs.items()}
-    with torch.no_grad():
-        dist = policy.get_distribution(tensors, action_masks=mask[None])
-    return dist.distribution.logits[0].numpy()
-
-
 @pytest.fixture(scope="module")
 def instance():
     return random_instance(6, np.random.default_rng(5))
@@ -42,7 +36,7 @@ def test_no_weight_depends_on_the_padded_size_and_the_padding_changes_no_score(i
     obs_a, _ = small.reset(seed=0)
     obs_b, _ = large.reset(seed=0)
     mask_a, mask_b = small.unwrapped.action_masks(), large.unwrapped.action_masks()
-    la, lb = _logits(a, obs_a, mask_a), _logits(b, obs_b, mask_b)
+    la, lb = policy_logits(a, obs_a, mask_a), policy_logits(b, obs_b, mask_b)
     np.testing.assert_allclose(la[:6], lb[:6], rtol=1e-4, atol=1e-5)
     assert np.all(lb[6:] < -1e7)  # padding is masked out
 
@@ -59,7 +53,7 @@ def test_permuting_the_goals_permutes_the_scores(instance):
     for key, value in obs.items():
         width = value.size // 6
         permuted[key] = value.reshape(6, width)[perm].reshape(-1) if value.size in (6, 18, 30) else value
-    logits, logits_p = _logits(policy, obs, mask), _logits(policy, permuted, mask[perm])
+    logits, logits_p = policy_logits(policy, obs, mask), policy_logits(policy, permuted, mask[perm])
     np.testing.assert_allclose(logits_p, logits[perm], rtol=1e-4, atol=1e-5)
 
 

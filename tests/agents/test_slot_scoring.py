@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from policy_probe import policy_logits
 
 import armtable.envs  # noqa: F401
 from armtable.agents.slot_scoring import SlotScoringPolicy
@@ -23,13 +24,6 @@ def _env(instance, max_goals: int, version: str = "v0") -> gym.Env:
 def _policy(env: gym.Env, seed: int = 0) -> SlotScoringPolicy:
     torch.manual_seed(seed)
     return SlotScoringPolicy(env.observation_space, env.action_space, lambda _: 1e-3, hidden=16)
-
-
-def _logits(policy: SlotScoringPolicy, obs: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
-    tensors = {k: torch.as_tensor(v)[None] for k, v in obs.items()}
-    with torch.no_grad():
-        dist = policy.get_distribution(tensors, action_masks=mask[None])
-    return dist.distribution.logits[0].numpy()
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +63,7 @@ def test_untrained_policy_is_gm_rule_and_its_weights_do_not_depend_on_the_padded
     obs_a, _ = small.reset(seed=0)
     obs_b, _ = large.reset(seed=0)
     mask = small.unwrapped.action_masks()
-    la, lb = _logits(a, obs_a, mask), _logits(b, obs_b, large.unwrapped.action_masks())
+    la, lb = policy_logits(a, obs_a, mask), policy_logits(b, obs_b, large.unwrapped.action_masks())
     np.testing.assert_allclose(la, lb, rtol=1e-4, atol=1e-4)
     times = np.where(mask, obs_a["candidate_move_time"], np.inf)
     assert np.argmax(la) == np.argmin(times)
@@ -89,7 +83,8 @@ def test_cloning_dm_beats_random_and_gm_rule_on_a_tiny_fixed_set():
 
     def agreement() -> float:
         rows = ({k: v[i] for k, v in demo.obs.items()} for i in range(len(demo)))
-        hits = [int(np.argmax(_logits(policy, obs, demo.masks[i]))) == demo.actions[i] for i, obs in enumerate(rows)]
+        hits = [int(np.argmax(policy_logits(policy, obs, demo.masks[i]))) == demo.actions[i]
+                for i, obs in enumerate(rows)]
         return float(np.mean(hits))
 
     before = agreement()
@@ -110,7 +105,7 @@ def test_cloning_dm_beats_random_and_gm_rule_on_a_tiny_fixed_set():
 
     def clone(obs, e):
         mask = e.unwrapped.action_masks()
-        return int(np.argmax(_logits(policy, obs, mask)))
+        return int(np.argmax(policy_logits(policy, obs, mask)))
 
     def gm_rule(obs, e):
         mask = e.unwrapped.action_masks()

@@ -55,7 +55,8 @@ def _argv(draw: st.DrawFn, files: dict[str, str]) -> list[str]:
         if draw(st.booleans()):
             argv += ["--no-bound"]
     elif command == "bound":
-        argv = ["bound", inst, "--out", out]
+        argv = ["bound", inst, "--out", out, "--max-moves", draw(_number(["20000"]))]  # a small budget: obj1 too
+        argv += ["--kind", draw(st.sampled_from(["free", "cheapest", "exact"]))] if draw(st.booleans()) else []
     elif command == "verify":
         sol = draw(st.sampled_from([files["solution"]] * 3 + [files["missing"], files["folder"], files["garbage"]]))
         argv = ["verify", inst, sol, "--collision", draw(st.sampled_from(["certified", "sampled", "exact"]))]

@@ -50,19 +50,37 @@ def test_bound_below_every_order_with_dm_and_matrix_is_a_min(time_model):
     np.testing.assert_allclose(m, m.T)
 
 
-def test_bound_command_and_solution_stats_agree_and_bound_the_plan(tmp_path, capsys):
+def test_bound_command_and_solution_stats_bound_the_plan(tmp_path, capsys):
     import json
 
     from armtable.cli import main
 
     assert main(["generate", "random", "--goals", "7", "--seed", "3", "--out", str(tmp_path / "i.json")]) == 0
     assert main(["bound", str(tmp_path / "i.json"), "--out", str(tmp_path / "b.json")]) == 0
+    assert main(["bound", str(tmp_path / "i.json"), "--kind", "cheapest", "--out", str(tmp_path / "c.json")]) == 0
     assert main(["solve", str(tmp_path / "i.json"), "--method", "dm", "--max-orders", "1", "--quiet",
                  "--out", str(tmp_path / "s.json")]) == 0  # fmt: skip
-    bound = json.loads((tmp_path / "b.json").read_text())["lower_bound_s"]
+    free = json.loads((tmp_path / "b.json").read_text())
+    cheapest = json.loads((tmp_path / "c.json").read_text())
     solution = json.loads((tmp_path / "s.json").read_text())
     stats, t = solution["stats"], solution["working_time_s"]
-    assert stats["lower_bound_s"] == pytest.approx(bound, rel=1e-9)
-    assert 0 < bound <= t + 1e-9
-    assert stats["gap_to_lower_bound"] == pytest.approx(t / bound - 1)
+    assert free["method"] == stats["bound_method"] == "held_karp_free_moves"
+    assert cheapest["method"] == "held_karp_cheapest_move"
+    # Both free bounds (the command's, and the stats' on the solver's graph) bound the plan and beat
+    # the cheapest-move bound; the command's converged.
+    assert free["converged"] and free["moves_examined"] > 0
+    for value in (free["lower_bound_s"], stats["lower_bound_s"]):
+        assert cheapest["lower_bound_s"] < value <= t + 1e-9
+    assert stats["gap_to_lower_bound"] == pytest.approx(t / stats["lower_bound_s"] - 1)
     assert "above the bound" in capsys.readouterr().err
+
+
+def test_bound_command_rejects_a_bad_budget_and_margin(tmp_path, capsys):
+    from armtable.cli import main
+
+    assert main(["bound", "obj1", "--max-moves", "0"]) == 2
+    assert "--max-moves" in capsys.readouterr().err
+    assert main(["bound", "obj1", "--collision", "sampled", "--margin", "0.01",
+                 "--out", str(tmp_path / "b.json")]) == 2  # fmt: skip
+    assert "--margin" in capsys.readouterr().err
+    assert not (tmp_path / "b.json").exists()

@@ -223,3 +223,17 @@ def test_a_suite_sets_the_time_model_and_the_velocity_default_keeps_run_ids():
     assert trap.run_id != plain.run_id and trap.method_options().time_model == "trapezoid"
     with pytest.raises(InputError, match="time_model"):
         suite({"method": "joint", "time_model": "jerk"})
+
+
+@pytest.mark.parametrize("time_model", ["velocity", "trapezoid"])
+def test_pairwise_move_time_is_move_time_bit_for_bit(time_model):
+    from armtable.planners.cell.timing import move_time, pairwise_move_time
+
+    rng = np.random.default_rng(4)
+    for _ in range(25):
+        a = rng.uniform(-4, 4, (int(rng.integers(1, 40)), 7))
+        b = rng.uniform(-4, 4, (int(rng.integers(1, 40)), 7))
+        b[: min(3, len(b))] = a[0]  # zero-length moves too
+        speed, accel = rng.uniform(0.5, 7, 7), rng.uniform(1, 30, 7)
+        expected = move_time(a[:, None] - b[None], speed, accel, time_model)
+        assert np.array_equal(pairwise_move_time(a, b, speed, accel, time_model), expected)
