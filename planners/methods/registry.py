@@ -16,6 +16,7 @@ from typing import Any
 from armtable.planners.methods.exact import MAX_GOALS as EXACT_MAX_GOALS
 from armtable.planners.methods.exact import ExactOptions, check_size
 from armtable.planners.methods.gtsp import GtspOptions
+from armtable.planners.methods.gtsp_lkh import GtspLkhOptions
 from armtable.planners.methods.joint import JointOptions
 from armtable.planners.methods.paper import METHODS, SolverOptions
 from armtable.planners.methods.robotsp import RobotspOptions
@@ -52,6 +53,12 @@ def _run_gtsp(instance: Instance, options: GtspOptions, graph: SearchGraph | Non
     from armtable.planners.methods.gtsp import solve_gtsp
 
     return solve_gtsp(instance, **dataclasses.asdict(options), graph=graph)
+
+
+def _run_gtsp_lkh(instance: Instance, options: GtspLkhOptions, graph: SearchGraph | None, progress: Any) -> Solution:
+    from armtable.planners.methods.gtsp_lkh import GtspLkhSolver
+
+    return GtspLkhSolver(instance, options, graph).solve(progress)
 
 
 def _run_exact(instance: Instance, options: ExactOptions, graph: SearchGraph | None, progress: Any) -> Solution:
@@ -102,6 +109,10 @@ REGISTRY: Mapping[str, MethodSpec] = {
     "gtsp": MethodSpec(
         "gtsp", GtspOptions, _run_gtsp,
         f"OR-Tools generalised TSP, at most {GtspOptions.time_limit:g} s of routing search, then DM", _gtsp_from_cli,
+    ),
+    "gtsp_lkh": MethodSpec(
+        "gtsp_lkh", GtspLkhOptions, _run_gtsp_lkh,
+        "generalised TSP the GLKH way: Noon-Bean ATSP on a pruned set by LKH, collisions lazily, then DM re-passes",
     ),
     "exact": MethodSpec(
         "exact", ExactOptions, _run_exact,

@@ -1,9 +1,9 @@
 """LKH through elkai: closed tours and open paths with fixed end points on an integer weight matrix.
 
-This is the one adapter on elkai's private entry point ``elkai._elkai.solve_problem``; every
-LKH call of the project goes through :func:`lkh_tour`. It is the ``"lkh"`` backend of
-:func:`armtable.planners.ordering.tsp.solve_tsp`, which callers use. ``elkai`` is imported inside
-:func:`lkh_tour` only, so that the LKH-free backend (``"ortools"``) runs without it installed.
+Every plain TSP of the project goes through :func:`lkh_tour`, on the one adapter of elkai's private
+entry point (:func:`armtable.planners.ordering.lkh_problem.solve_lkh_problem`). It is the ``"lkh"``
+backend of :func:`armtable.planners.ordering.tsp.solve_tsp`, which callers use. ``elkai`` is imported
+inside that adapter's call only, so that the LKH-free backend (``"ortools"``) runs without it installed.
 
 Notes on ``elkai`` 2.0.1 (LKH-3), found by reading its source and testing:
 
@@ -11,7 +11,7 @@ Notes on ``elkai`` 2.0.1 (LKH-3), found by reading its source and testing:
   TSPLIB problem and calls ``elkai._elkai.solve_problem(params, problem)``
   with ``params = "RUNS = <runs>\\nPROBLEM_FILE = :stdin:\\n"``.  It does not
   expose LKH's ``SEED`` (so it always uses LKH's default ``SEED = 1``); this
-  module calls ``_elkai.solve_problem`` itself with the same parameters plus
+  module calls ``_elkai.solve_problem`` (through the adapter) with the same parameters plus
   ``SEED = seed + 1``.  ``seed = 0`` therefore reproduces the public API
   exactly; LKH's ``SEED = 0`` would mean "seed from the system clock" and is
   never passed.
@@ -55,20 +55,9 @@ def lkh_tour(weights: np.ndarray, seed: int, runs: int = LKH_RUNS) -> list[int]:
     Returns the 0-based tour (each node once, no return to start; for an ATSP in the direction
     of travel).
     """
-    from elkai import _elkai  # here only: the LKH-free backend must run without elkai
+    from armtable.planners.ordering.lkh_problem import solve_lkh_problem
 
-    size = weights.shape[0]
-    kind = "TSP" if np.array_equal(weights, weights.T) else "ATSP"
-    params = f"RUNS = {runs}\nSEED = {seed + 1}\nPROBLEM_FILE = :stdin:\n"
-    rows = "\n".join(" ".join(map(str, row)) for row in weights.tolist())
-    problem = (
-        f"TYPE : {kind}\nDIMENSION : {size}\nEDGE_WEIGHT_TYPE : EXPLICIT\n"
-        f"EDGE_WEIGHT_FORMAT : FULL_MATRIX\nEDGE_WEIGHT_SECTION\n{rows}\nEOF\n"
-    )
-    tour = [int(v) - 1 for v in _elkai.solve_problem(params, problem)]
-    if sorted(tour) != list(range(size)):
-        raise RuntimeError(f"elkai returned an invalid tour of {size} nodes: {tour}")
-    return tour
+    return solve_lkh_problem(weights, seed=seed, runs=runs).tour
 
 
 def _fixed_endpoints(path: list[int], first: int, last: int) -> list[int]:

@@ -1,5 +1,7 @@
 """The LKH-free mode: every method with ``tsp="ortools"`` plans and verifies with elkai's import blocked.
 
+``gtsp_lkh`` is LKH itself (GLKH's transformation): it has no LKH-free mode and refuses ``tsp="ortools"``.
+
 One subprocess sets ``sys.modules["elkai"] = None`` (any ``import elkai`` then raises
 ImportError) before importing armtable, solves a small random object with every method of the
 registry and with the two LKH baselines, verifies each plan, and reports what it found as JSON.
@@ -20,6 +22,9 @@ from armtable.planners.ordering import TSP_BACKENDS
 
 pytest.importorskip("ortools")
 
+#: Methods that are LKH itself and have no LKH-free mode (they refuse ``tsp="ortools"``).
+LKH_ONLY = {"gtsp_lkh"}
+
 _SCRIPT = textwrap.dedent(
     """
     import json, sys
@@ -38,6 +43,8 @@ _SCRIPT = textwrap.dedent(
              "gtsp": {"time_limit": 0.5, "solution_limit": 100}}
     out = {}
     for method, spec in REGISTRY.items():
+        if method == "gtsp_lkh":  # LKH itself: no LKH-free mode (LKH_ONLY)
+            continue
         fields = short.get(method, {"max_orders": 2} if spec.takes_method else {})
         sol = solve(inst, method, make_options(method, tsp="ortools", **fields), graph=graph)
         verdict = verify_solution(inst, sol.to_dict())
@@ -61,6 +68,10 @@ def test_every_method_takes_a_tsp_backend_defaulting_to_lkh_where_it_runs_lkh():
         fields = {f.name: f for f in dataclasses.fields(spec.options)}
         assert "tsp" in fields, f"{method} has no tsp option"
         assert fields["tsp"].default in TSP_BACKENDS
+        if method in LKH_ONLY:
+            with pytest.raises(ValueError, match="no LKH-free mode"):
+                make_options(method, tsp="ortools")
+            continue
         assert make_options(method, tsp="ortools").tsp == "ortools"
         with pytest.raises(ValueError, match="unknown TSP backend 'concorde'"):
             make_options(method, tsp="concorde")
@@ -74,7 +85,7 @@ def test_every_method_runs_lkh_free_with_elkai_blocked():
     assert run.returncode == 0, run.stderr[-3000:]
     found = json.loads(run.stdout.strip().splitlines()[-1])
     assert found.pop("elkai_imported") is False
-    assert set(found) == {*REGISTRY, "clustered_lkh", "matrix_lkh", "table_angle_order"}
+    assert set(found) == {*(set(REGISTRY) - LKH_ONLY), "clustered_lkh", "matrix_lkh", "table_angle_order"}
     for name, result in found.items():
         assert result["valid"], (name, result["errors"])
         assert result["tsp"] == "ortools", name
