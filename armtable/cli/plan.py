@@ -388,9 +388,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     " and evaluate write) or a JSON list of its goal ids; searched first, and the result is never"
                     " above its T (with --start-method none --no-matrix-start the whole time goes to it)")  # fmt: skip
     so.add_argument("--start-method", choices=[*METHODS, "none"],
-                    help="joint: the Table II pipeline whose result is a start (default dm), or none")
+                    help="joint and gtsp_lkh: the Table II pipeline whose result is a start (default dm), or none")
     so.add_argument("--start-time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True),
-                    help="joint: time limit of the starting pipeline in s (default half of --time-limit)")
+                    help="joint and gtsp_lkh: time limit of the starting pipeline in s (default half of --time-limit;"
+                    " gtsp_lkh: a quarter)")  # fmt: skip
     so.add_argument("--no-matrix-start", action="store_true",
                     help="joint: no start from LKH's tour on the cheapest-move matrix")
     so.add_argument("--collision", choices=["certified", "sampled"],

@@ -12,6 +12,15 @@ paper's RS methods: table angles on an ``angle_step_deg`` grid (a subset of the 
 grid) and, with ``one_branch``, one IK branch per angle (:meth:`SearchGraph.select`). A goal
 with no candidate on the reduced grid keeps all of its angles (counted in the stats).
 
+Default grid (``angle_step_deg=None``): every IK branch (``one_branch=False``) on the finest grid, a
+multiple of 5 degrees, whose GTSP has at most ``node_budget`` (1500) nodes (:func:`auto_angle_step`;
+none fits: the grid of fewest nodes). Picked by measurement (shared 2-core machine, 10 s of routing,
+every branch): on obj1 30 degrees (1154 nodes) checks its moves in 11 s and gives T = 3.467 s, 45
+(754) 4 s and 3.826 s, 60 (626) 2.8 s and 4.487 s, against 3.798 s for the former default (30
+degrees, one branch, 165 nodes); on obj3 45 degrees (1478 nodes) takes 21 s of checks. The up-front
+check of every move grows with the square of the nodes, which is what bounds the grid. The budget
+gives 30 degrees on obj1/obj2, 45 on obj3/obj4 and 60 on obj5/obj6 (1840 and 1770 nodes).
+
 Model (``ortools.constraint_solver.pywrapcp``):
 
 - one vehicle; node 0 is home (the depot, start and end); nodes ``1..M`` are the reduced
@@ -77,6 +86,7 @@ __all__ = [
     "FORBIDDEN_COST",
     "GtspGraph",
     "GtspOptions",
+    "auto_angle_step",
     "build_gtsp_graph",
     "reduced_selections",
     "solve_gtsp",
@@ -94,8 +104,10 @@ class GtspOptions:
     """Options of the ``gtsp`` peer, the keywords of :func:`solve_gtsp`.
 
     time_limit : seconds of OR-Tools routing search (its guided local search never stops by itself).
-    angle_step_deg : table-angle grid of the GTSP, a multiple of the fine 5 degrees.
-    one_branch : one IK branch per table angle in the GTSP.
+    angle_step_deg : table-angle grid of the GTSP, a multiple of the fine 5 degrees; None: the finest
+        whose GTSP has at most ``node_budget`` nodes (:func:`auto_angle_step`).
+    one_branch : one IK branch per table angle in the GTSP (default: every branch).
+    node_budget : the most GTSP nodes of the automatic grid.
     solution_limit : stop the routing search after this many solutions (None: no limit).
     collisions : ``"penalty"`` or ``"remove"``, the encoding of colliding moves.
     time_model : the move time of the arcs and of DM (:mod:`armtable.planners.cell.timing`).
@@ -104,8 +116,9 @@ class GtspOptions:
     """
 
     time_limit: float = 30.0
-    angle_step_deg: float = 30.0
-    one_branch: bool = True
+    angle_step_deg: float | None = None
+    one_branch: bool = False
+    node_budget: int = 1500
     seed: int = 0
     solution_limit: int | None = None
     collisions: str = "penalty"
@@ -167,6 +180,21 @@ def reduced_selections(
             widened.append(g)
         selections.append(sel)
     return selections, widened
+
+
+def auto_angle_step(graph: SearchGraph, n_goals: int, one_branch: bool, node_budget: int) -> float:
+    """The finest table grid (deg, a multiple of 5 up to 90) whose reduced set (:func:`reduced_selections`,
+    widened goals included) has at most ``node_budget`` nodes; if none has, the one of fewest nodes."""
+    best: tuple[int, float] | None = None
+    for ratio in range(1, 19):
+        angle_idx = np.arange(0, len(graph.candidates.angles), ratio)
+        selections, _ = reduced_selections(graph, n_goals, angle_idx, one_branch)
+        nodes = 1 + sum(len(s) for s in selections)
+        if nodes <= node_budget:
+            return ratio * _FINE_STEP_DEG
+        if best is None or nodes < best[0]:
+            best = (nodes, ratio * _FINE_STEP_DEG)
+    return best[1]
 
 
 def build_gtsp_graph(graph: SearchGraph, selections: Sequence[np.ndarray]) -> GtspGraph:
@@ -280,8 +308,9 @@ def solve_gtsp(
     instance: Instance,
     *,
     time_limit: float = 30.0,
-    angle_step_deg: float = 30.0,
-    one_branch: bool = True,
+    angle_step_deg: float | None = None,
+    one_branch: bool = False,
+    node_budget: int = 1500,
     seed: int = 0,
     solution_limit: int | None = None,
     collisions: str = "penalty",
@@ -292,7 +321,8 @@ def solve_gtsp(
     """GTSP over a reduced candidate set by OR-Tools, then DM over the full set for its order.
 
     ``time_limit`` bounds the routing search (s; the candidate build, the collision checks and
-    DM come on top), ``angle_step_deg`` is the table grid of the GTSP (a multiple of 5 degrees),
+    DM come on top), ``angle_step_deg`` is the table grid of the GTSP (a multiple of 5 degrees;
+    None: the finest with at most ``node_budget`` nodes, :func:`auto_angle_step`),
     ``one_branch`` keeps one IK branch per angle in the GTSP, ``seed`` seeds the routing solver
     and ``solution_limit`` optionally stops its search after that many solutions.
     ``collisions`` is the encoding of colliding moves, ``"penalty"`` (default) or ``"remove"``
@@ -302,12 +332,17 @@ def solve_gtsp(
     the method (it never runs LKH).
     """
     GtspOptions(tsp=tsp)  # checks tsp
-    ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
+    if node_budget < 2:
+        raise ValueError(f"node_budget must be >= 2, got {node_budget}")
+    _grid_ratio(_FINE_STEP_DEG if angle_step_deg is None else angle_step_deg, time_limit, collisions)  # before any work
     clock = time.perf_counter() - (graph.build_time if graph is not None else 0.0)  # counts the candidates
     graph = build_graph(instance, time_model=check_time_model(time_model)) if graph is None else graph
     if graph.time_model != time_model:
         raise ValueError(f"the graph times moves with the {graph.time_model} model, gtsp with {time_model}")
     n_goals = len(instance.goals)
+    if angle_step_deg is None:
+        angle_step_deg = auto_angle_step(graph, n_goals, one_branch, node_budget)
+    ratio = _grid_ratio(angle_step_deg, time_limit, collisions)
     angle_idx = np.arange(0, len(graph.candidates.angles), ratio)
     selections, widened = reduced_selections(graph, n_goals, angle_idx, one_branch)
     settings = {
@@ -316,6 +351,7 @@ def solve_gtsp(
         "step": FINE_STEP,
         "gtsp_step": float(np.deg2rad(angle_step_deg)),
         "one_branch": one_branch,
+        "node_budget": node_budget,
         "time_limit": time_limit,
         "seed": seed,
         "solution_limit": solution_limit,

@@ -31,9 +31,12 @@ plain LKH and post-optimises. Here:
    ``joint`` does), else from the best.
 5. **Post-optimisation** (GLKH's): DM over the fine candidate grid (every table angle and branch)
    for the pass's order, then, while T falls, LKH's tour through those fixed configurations and DM
-   again (``joint``'s configuration tours, :func:`~armtable.planners.methods.joint.configuration_tour`).
+   again (``joint``'s configuration tours, :func:`~armtable.planners.methods.joint.configuration_tour`;
+   not started after the time limit).
    An improved plan's configurations join the pruned set, so the next pass starts from it. Passes
    run until ``time_limit`` (or ``max_lkh_calls``). The result is never worse than the warm start.
+   With N <= 2 there is one tour up to its direction, placed optimally by the warm start's DM: no
+   passes.
 
 Ctrl-C keeps the best plan so far; progress goes to ``progress`` (stderr on the command line).
 Stats: ``gtsp_lkh_nodes`` (at the first pass and the last), ``lkh_calls``, ``lkh_time_s``,
@@ -56,8 +59,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from armtable.planners.methods.checks import check_search_options
-from armtable.planners.methods.joint import configuration_tour
-from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
+from armtable.planners.methods.joint import START_METHODS, configuration_tour
+from armtable.planners.methods.paper import Solver, SolverOptions
 from armtable.planners.ordering import matrix_tour_order
 from armtable.planners.ordering.lkh_problem import solve_lkh_problem
 from armtable.planners.ordering.noon_bean import decode_tour, encode_tour, noon_bean_matrix
@@ -67,10 +70,7 @@ from armtable.planners.search.matrix import goal_distance_matrix
 from armtable.planners.search.pruning import prune_vertices
 from armtable.planners.solution import Solution, SolveStats
 
-__all__ = ["START_METHODS", "GtspLkhOptions", "GtspLkhSolver", "atsp_weights"]
-
-#: What ``GtspLkhOptions.start_method`` takes: a Table II method, or ``"none"``.
-START_METHODS: tuple[str, ...] = (*METHODS, "none")
+__all__ = ["GtspLkhOptions", "GtspLkhSolver", "atsp_weights"]
 #: The warm tour's T in integer units of the ATSP.
 _UNITS = 1_000_000
 
@@ -81,7 +81,8 @@ class GtspLkhOptions:
 
     time_limit : seconds for the whole method (s), candidates and warm start included.
     seed : seed of every LKH call (and the warm start's).
-    start_method : the Table II pipeline of the warm start (without via points), or ``"none"``.
+    start_method : the Table II pipeline of the warm start (without via points), or ``"none"``
+        (:data:`~armtable.planners.methods.joint.START_METHODS`, as ``joint``'s).
     start_time_limit : its time limit (s); None: a quarter of ``time_limit``.
     node_budget, min_per_goal, neighbours : the pruned set's size and rule
         (:func:`~armtable.planners.search.pruning.prune_vertices`).
@@ -200,6 +201,7 @@ class GtspLkhSolver:
         self.graph = graph
         self.counts = {"lkh_calls": 0, "repairs": 0, "colliding_moves_found": 0, "configuration_tours": 0}
         self.lkh_time = 0.0
+        self._deadline = np.inf
 
     def _dm(self, order: Sequence[int], selections: Sequence[np.ndarray] | None = None,
             cutoff: float = np.inf) -> SearchResult:  # fmt: skip
@@ -246,7 +248,7 @@ class GtspLkhSolver:
         if found.path is None:
             return None
         rng_seed = self.options.seed + self.counts["lkh_calls"]
-        while True:
+        while time.perf_counter() < self._deadline:
             self.counts["configuration_tours"] += 1
             candidate = configuration_tour(self.graph, order, found.vertices, seed=rng_seed, tsp="lkh")
             if candidate == order:
@@ -255,6 +257,7 @@ class GtspLkhSolver:
             if better.path is None:
                 return order, found
             order, found = candidate, better
+        return order, found
 
     def _pass(self, nodes: _Nodes, start_tour: list[int], scale: float, deadline: float, seed: int,
               pi: str | None) -> tuple[list[int], list[int], np.ndarray, str | None]:  # fmt: skip
@@ -284,7 +287,7 @@ class GtspLkhSolver:
         say = progress or (lambda msg: None)
         opts, graph, inst = self.options, self.graph, self.instance
         clock = time.perf_counter() - graph.build_time
-        deadline = clock + opts.time_limit
+        deadline = self._deadline = clock + opts.time_limit
         rng = np.random.default_rng(opts.seed)
 
         def stamp() -> str:
@@ -310,7 +313,8 @@ class GtspLkhSolver:
             nodes = _Nodes(graph, selections)
             start_tour = nodes.nodes_of(best_order, best.vertices)
             pi: str | None = None
-            while opts.max_lkh_calls is None or self.counts["lkh_calls"] < opts.max_lkh_calls:
+            # N <= 2: one tour up to its direction (moves are symmetric), and DM placed it optimally already.
+            while inst.n_goals > 2 and (opts.max_lkh_calls is None or self.counts["lkh_calls"] < opts.max_lkh_calls):
                 sizes.append(nodes.size)
                 reuse = pi if len(sizes) > 1 and sizes[-2] == nodes.size else None
                 seed = int(rng.integers(2**31 - 1))

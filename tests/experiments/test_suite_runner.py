@@ -115,7 +115,7 @@ methods:
   - dm
   - {method: joint, max_kicks: 2}
   - robotsp
-  - {method: gtsp, time_limit: 2, solution_limit: 20}
+  - {method: gtsp, time_limit: 2, solution_limit: 20, angle_step_deg: 60}
 """)  # fmt: skip
     Runner(str(suite), tmp_path / "out", RunnerOptions(workers=1, progress=False)).run()
     rows = {r.method: r for r in read_results(tmp_path / "out" / "results.csv")}

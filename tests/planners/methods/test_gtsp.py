@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("ortools")
 
-from armtable.planners.methods.gtsp import COST_SCALE, solve_gtsp
+from armtable.planners.methods.gtsp import COST_SCALE, auto_angle_step, reduced_selections, solve_gtsp
 from armtable.planners.problem.generator import random_instance
 from armtable.planners.search import HOME, build_graph
 from armtable.planners.verify import verify_solution
@@ -31,8 +31,8 @@ def small_all_branches(small):
 
 @pytest.fixture(scope="module")
 def small_defaults(small):
-    # The defaults (30 degrees, one branch): no collision-free tour in the reduced graph.
-    return solve_gtsp(small, time_limit=1.0)
+    # The former defaults (30 degrees, one branch): no collision-free tour in the reduced graph.
+    return solve_gtsp(small, time_limit=1.0, angle_step_deg=30.0, one_branch=True)
 
 
 def check_valid(instance, sol) -> None:
@@ -115,12 +115,13 @@ def test_tiny_gtsp_is_optimal(faces, seed):
 def test_removed_collisions_infeasible_and_deterministic():
     instance = random_instance(4, np.random.default_rng(3), faces=("top", "top", "+x", "+x"))
     # The reduced graph has no collision-free tour (see above): removing colliding arcs leaves none.
-    sol = solve_gtsp(instance, time_limit=0.5, angle_step_deg=90.0, collisions="remove")
+    sol = solve_gtsp(instance, time_limit=0.5, angle_step_deg=90.0, one_branch=True, collisions="remove")
     assert not sol.feasible and sol.order is None and sol.working_time == np.inf
     assert sol.stats["orders_infeasible"] == 1
     assert sol.stats["gtsp_status"] in ("ROUTING_INFEASIBLE", "ROUTING_FAIL")
     # A solution limit instead of the clock: the same tour every time.
-    runs = [solve_gtsp(instance, time_limit=10.0, angle_step_deg=90.0, solution_limit=50) for _ in range(2)]
+    runs = [solve_gtsp(instance, time_limit=10.0, angle_step_deg=90.0, one_branch=True, solution_limit=50)
+            for _ in range(2)]  # fmt: skip
     assert runs[0].stats["gtsp_vertices"] == runs[1].stats["gtsp_vertices"]
     assert runs[0].order == runs[1].order and runs[0].working_time == runs[1].working_time
 
@@ -143,3 +144,23 @@ def test_gtsp_options_mirror_the_solver_keywords():
     params = inspect.signature(solve_gtsp).parameters.items()
     keywords = {k: p.default for k, p in params if p.kind is p.KEYWORD_ONLY and k != "graph"}  # graph: not an option
     assert {f.name: f.default for f in dataclasses.fields(GtspOptions)} == keywords
+
+
+def test_the_default_grid_is_the_finest_within_the_node_budget(small):
+    graph = build_graph(small)
+    n = small.n_goals
+
+    def nodes(step_deg: float) -> int:
+        angle_idx = np.arange(0, len(graph.candidates.angles), round(step_deg / 5.0))
+        return 1 + sum(len(s) for s in reduced_selections(graph, n, angle_idx, False)[0])
+
+    every = {d: nodes(d) for d in range(5, 95, 5)}
+    for budget in (10, 40, 150, 600, 10**6):
+        step = auto_angle_step(graph, n, False, budget)
+        if every[step] <= budget:
+            assert all(every[d] > budget for d in every if d < step)
+        else:
+            assert every[step] == min(every.values())
+    sol = solve_gtsp(small, time_limit=0.5, solution_limit=10, node_budget=150)
+    assert sol.settings["gtsp_step"] == pytest.approx(np.deg2rad(auto_angle_step(graph, n, False, 150)))
+    assert sol.stats["gtsp_nodes"] + 1 <= 150 or sol.stats["gtsp_nodes"] + 1 == min(every.values())

@@ -40,7 +40,7 @@ _SCRIPT = textwrap.dedent(
     inst = random_instance(8, np.random.default_rng(11), name="eight")
     graph = build_graph(inst)  # one graph (and its collision verdicts) for every method
     short = {"joint": {"time_limit": 3.0, "max_kicks": 1, "start_max_orders": 2},
-             "gtsp": {"time_limit": 0.5, "solution_limit": 100}}
+             "gtsp": {"time_limit": 0.5, "solution_limit": 100, "angle_step_deg": 60.0}}
     out = {}
     for method, spec in REGISTRY.items():
         if method == "gtsp_lkh":  # LKH itself: no LKH-free mode (LKH_ONLY)
