@@ -4,7 +4,10 @@
   order by 2-opt, connecting goals, a TSP path inside each cluster with fixed end points;
 - :mod:`armtable.planners.ordering.tsp` - every TSP through one call, :func:`solve_tsp`, on the
   backend named ``"lkh"`` (default) or ``"ortools"`` (LKH-free);
-- :mod:`armtable.planners.ordering.lkh` - the one adapter on elkai (LKH-3), imported lazily;
+- :mod:`armtable.planners.ordering.lkh` - plain TSPs and fixed-end paths by LKH-3 (elkai), imported lazily;
+- :mod:`armtable.planners.ordering.lkh_problem` - the one adapter on elkai's private entry point (full
+  LKH parameters, an initial tour, ascent penalties);
+- :mod:`armtable.planners.ordering.noon_bean` - the Noon-Bean transformation of a generalised TSP to an ATSP;
 - :mod:`armtable.planners.ordering.ortools_tsp` - the OR-Tools routing adapter;
 - :mod:`armtable.planners.ordering.tours` - 2-opt on a matrix, tours on a matrix or on
   positions, open paths with fixed end points, path lengths, nearest neighbour;

@@ -4,7 +4,8 @@
   collision verdicts) and :func:`build_graph`, the one way to build it;
 - :mod:`armtable.planners.search.greedy` - GM, and greedy_move (GM's rule over the goals too);
 - :mod:`armtable.planners.search.dijkstra` - DM (exact, lazy collision checks);
-- :mod:`armtable.planners.search.kernels` - numba min-plus kernels of DM.
+- :mod:`armtable.planners.search.kernels` - numba min-plus kernels of DM;
+- :mod:`armtable.planners.search.pruning` - a pruned candidate set (``gtsp_lkh``'s).
 """
 
 from armtable.planners.search.dijkstra import dijkstra_search
