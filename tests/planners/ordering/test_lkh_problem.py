@@ -59,3 +59,12 @@ def test_bad_weights_are_refused_before_lkh():
         solve_lkh_problem(np.full((4, 4), MAX_WEIGHT + 1), seed=0)
     with pytest.raises(ValueError, match="integers"):
         solve_lkh_problem(np.zeros((4, 4)), seed=0)
+
+
+def test_a_call_with_files_leaves_later_plain_calls_as_they_were():
+    # elkai keeps INITIAL_TOUR_FILE's name for the rest of a process: such calls run in a child process.
+    rng = np.random.default_rng(4)
+    w = rng.integers(0, 1000, (30, 30))
+    before = solve_lkh_problem(w, seed=2).tour
+    solve_lkh_problem(w, seed=2, initial_tour=rng.permutation(30).tolist(), keep_pi=True)
+    assert solve_lkh_problem(w, seed=2).tour == before
