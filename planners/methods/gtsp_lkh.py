@@ -14,7 +14,8 @@ plain LKH and post-optimises. Here:
    cheapest moves to other goals sum lowest ("far-off" ones removed), plus the warm start's (so
    the warm tour is in the set). Defaults: 1000 nodes in all, at least 8 per goal: 40 of ~250
    per goal on the paper's N = 25 objects, 20 for N = 50, 13 for N = 75 (one LKH pass of 100
-   trials on 1000 nodes takes about 1 s here; 2000 nodes took 15 s with LKH's default ascent).
+   trials on 1000 nodes takes about 1 s here; 2000 nodes took 15 s with LKH's default ascent, and
+   with ``initial_period`` 50 a 60-s run on obj1 reached T = 3.320 s with 2000 nodes, 3.083 s with 1000).
 3. **The ATSP.** Move times scaled so that the warm tour's T is 1e6 units (LKH takes 32-bit ints:
    :mod:`armtable.planners.ordering.lkh_problem`), each capped at one unit above that (a move
    dearer than the whole warm tour is in no better tour); moves known to collide cost twice that
