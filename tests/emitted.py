@@ -72,7 +72,7 @@ METHOD_CAPS: dict[str, dict[str, Any]] = {
     "robotsp": {},
     "gtsp": {"time_limit": 10.0, "solution_limit": 30, "angle_step_deg": 60.0},
     "exact": {"time_limit": 10.0},  # free-spin objects: its best plan by then, unproven
-    "gtsp_lkh": {"max_lkh_calls": 2, "start_time_limit": 5.0, "time_limit": 60.0},
+    "gtsp_lkh": {"max_lkh_calls": 1, "start_method": "none", "time_limit": 60.0},  # warm start: the matrix tour
 }
 
 

@@ -19,7 +19,7 @@ def _short(method: str):
     if method == "joint":
         return make_options("joint", max_kicks=3, time_limit=120)
     if method == "gtsp_lkh":
-        return make_options("gtsp_lkh", max_lkh_calls=2, start_time_limit=5.0, time_limit=120)
+        return make_options("gtsp_lkh", max_lkh_calls=1, start_time_limit=3.0, time_limit=120)
     if REGISTRY[method].takes_method:
         return make_options(method, max_orders=8)
     return make_options(method)
