@@ -300,14 +300,14 @@ class GtspLkhSolver:
         sizes: list[int] = []
         try:
             kind, order, warm, pipeline = self._warm_start(deadline, say)
-            if pipeline is not None and pipeline.stats.get("interrupted"):
-                raise KeyboardInterrupt
             if warm.path is None:
                 say(f"{stamp()} no warm start: no plan of straight moves found")
                 return self._solution(clock, kind, [], None, history, sizes, pipeline, False, False)
             best_order, best = order, warm
             history.append((round(time.perf_counter() - clock, 3), best.working_time))
             say(f"{stamp()} warm start ({kind}): T = {warm.working_time:.4f} s")
+            if pipeline is not None and pipeline.stats.get("interrupted"):
+                raise KeyboardInterrupt  # Ctrl-C reached the warm start's pipeline: stop with its plan
             per_goal = max(opts.min_per_goal, opts.node_budget // max(inst.n_goals, 1))
             keep = [[v] for v in self._by_goal(order, warm)]
             selections = prune_vertices(graph, per_goal, opts.neighbours, keep=keep)

@@ -80,3 +80,22 @@ def test_the_command_line_solves_and_records_its_stats(tmp_path):
     assert data["method"] == "gtsp_lkh" and data["settings"]["tsp"] == "lkh"
     assert data["stats"]["lkh_calls"] >= 1 and data["working_time_s"] <= data["stats"]["start_working_time_s"]
     assert main(["verify", str(path), str(out)]) == 0
+
+
+def test_ctrl_c_keeps_the_best_plan_so_far(monkeypatch):
+    import armtable.planners.methods.gtsp_lkh as module
+
+    real, calls = module.solve_lkh_problem, []
+
+    def interrupted_second_call(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, "solve_lkh_problem", interrupted_second_call)
+    instance = random_instance(6, np.random.default_rng(4), name="six")
+    sol = solve(instance, "gtsp_lkh", make_options("gtsp_lkh", **SHORT))
+    assert sol.stats["interrupted"] and sol.stats["lkh_calls"] == 1 and sol.feasible
+    assert sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
+    assert verify_solution(instance, sol.to_dict()).valid
