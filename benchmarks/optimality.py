@@ -7,11 +7,11 @@
 Objects: ``random_instance(N, default_rng(7000 + k))`` for k = 0..K-1 with N = 6 + k mod 7
 (6..12, round robin, so that a run cut short still spans the sizes). On each object, one method
 at a time (one process, one worker): ``exact`` (the optimum over straight moves, its proof and
-``armtable verify``'s verdict of it), ``gm``, ``dm``, ``rs_dm1``, ``robotsp``, ``gtsp``, the
-shipped agents through :func:`armtable.agents.evaluate.solve_with` (``pointer_attention.pt``
+``armtable verify``'s verdict of it), ``gm``, ``dm``, ``rs_dm1``, ``robotsp``, ``gtsp``,
+``gtsp_lkh`` at 10 s, the shipped agents through :func:`armtable.agents.evaluate.solve_with` (``pointer_attention.pt``
 placed by RS_DM1, ``ppo_goal_ordering.zip`` placed by GM) and ``joint`` at 10 s and 60 s.
 The deterministic methods share one search graph per object (its collision verdicts, which
-change calc times, never a T); ``joint`` and ``gtsp`` (time-limited) get a fresh graph each.
+change calc times, never a T); ``joint``, ``gtsp`` and ``gtsp_lkh`` (time-limited) get a fresh graph each.
 
 Every run is stored in ``--out`` as soon as it ends (rewritten atomically), and a rerun skips
 what is there, so the benchmark can be stopped and resumed. The gap of a method on an object is
@@ -41,7 +41,7 @@ from armtable.planners.problem.instance import Instance
 from armtable.planners.verify import verify_solution
 
 #: The columns of the table, in order: the runs' names.
-METHODS = ("gm", "dm", "rs_dm1", "robotsp", "gtsp", "pointer/rs_dm1", "ppo/gm", "joint10", "joint60")
+METHODS = ("gm", "dm", "rs_dm1", "robotsp", "gtsp", "gtsp_lkh10", "pointer/rs_dm1", "ppo/gm", "joint10", "joint60")
 #: The agents: run name -> (checkpoint, placement).
 AGENTS = {"pointer/rs_dm1": ("agents/checkpoints/pointer_attention.pt", "rs_dm1"),
           "ppo/gm": ("agents/checkpoints/ppo_goal_ordering.zip", "gm")}  # fmt: skip
@@ -68,9 +68,9 @@ def run_one(instance: Instance, name: str, graph: Any, exact_limit: float) -> di
         checkpoint, placement = AGENTS[name]
         sol = solve_with(load_agent(checkpoint), instance, placement=placement)
         return {"T": sol.working_time, "calc_s": time.perf_counter() - start}
-    if name.startswith("joint"):
-        options = make_options("joint", time_limit=float(name.removeprefix("joint")))
-        sol = solve(instance, "joint", options)
+    if name.startswith(("joint", "gtsp_lkh")):  # time-limited: the limit (s) is the name's suffix
+        method = name.rstrip("0123456789")
+        sol = solve(instance, method, make_options(method, time_limit=float(name.removeprefix(method))))
     elif name == "exact":
         sol = solve(instance, "exact", make_options("exact", time_limit=exact_limit), graph=graph,
                     progress=lambda m: print(f"    {m}", file=sys.stderr, flush=True))  # fmt: skip
@@ -79,7 +79,7 @@ def run_one(instance: Instance, name: str, graph: Any, exact_limit: float) -> di
         row["verified"] = bool(sol.feasible and verify_solution(instance, sol.to_dict()).valid)
         return row
     else:
-        sol = solve(instance, name, graph=None if name == "gtsp" else graph)
+        sol = solve(instance, name, graph=None if name == "gtsp" else graph)  # gtsp: a graph of its grid
     return {"T": sol.working_time, "calc_s": time.perf_counter() - start, "via_points": sol.stats.get("via_points")}
 
 

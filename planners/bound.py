@@ -32,12 +32,17 @@ table angles and branches, while a plan uses one configuration per goal. Penalti
 configuration on the undirected 1-tree (``c(u, v) + pi_u + pi_v``, minus twice each goal's largest
 penalty) do not help: for fixed largest penalties the matrix grows with every penalty, so the best
 choice puts every configuration of a goal at that largest value, which is this bound again.
-Dualising "the configuration a tour arrives at is the one it leaves from" does help in principle
-(arc ``a -> b`` priced ``c(u, w) - mu_a(u) + mu_b(w)``, which telescopes along any tour), but
-only with a *directed* relaxation: on the undirected 1-tree each edge picks its cheaper direction
-and the penalties cancel (tried: no gain over this bound on small objects). The directed
-generalised-TSP LP (vertex flow conservation, goal subtour cuts, column generation over free
-moves) is the next step.
+Dualising "the configuration a tour arrives at is the one it leaves from" (arc ``a -> b`` priced
+``c(u, w) - mu_a(u) + mu_b(w)``, which telescopes along any tour) needs a *directed* relaxation:
+on the undirected 1-tree each edge picks its cheaper direction and the penalties cancel (tried:
+no gain). The directed generalised-TSP LP (goal in-flow 1, flow conservation at every
+configuration, goal subtour cuts, columns generated over the free moves; HiGHS) was measured
+too: on a 7-goal object its optimum equals this bound exactly (2.206 s; the proven optimum is
+2.544 s), since fractional flows balance every configuration without choosing one. Even the
+exact tour over "triple" costs (each goal's in- and out-move forced through one configuration,
+brute force) gains only 4.6 % there. The rest of the gap is the integrality of choosing one
+configuration per goal along the tour, which only branch and bound or the exact DP
+(``--method exact``, N <= 12) capture.
 """
 
 from __future__ import annotations
