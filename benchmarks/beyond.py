@@ -1,14 +1,18 @@
-"""Beyond the paper: joint optimisation and peers against the best paper method, with the bound.
+"""Beyond the paper: joint and the peers at equal time, beside the best paper method and the bound.
 
-    python benchmarks/beyond.py [--objects obj1 ...] [--random K] [--time-limit 60]
+    python benchmarks/beyond.py [--objects obj1 ...] [--random K] [--limits 10 60]
                                 [--out benchmarks/results/beyond.json] [--figure anytime.png]
                                 [--markdown table.md]
     python benchmarks/beyond.py --report benchmarks/results/beyond.json --markdown table.md
 
-For each object: T and calc time of the best of the paper's methods (dm and rs_dm1 pipelines),
-of ``joint`` (order and configurations together, within ``--time-limit``), of the peers RoboTSP
-(LKH over all goals, then DM) and GTSP (OR-Tools routing, ``--gtsp-limit`` s, then DM), the
-free-move lower bound (``armtable bound``'s) and every gap to it. ``--random K`` adds K random objects (N = 25..75).
+For each object, one method at a time (one process): the best of the paper's ``dm`` and
+``rs_dm1`` pipelines (outer loop to convergence), the peer ``robotsp`` (LKH over all goals, then
+DM; not time-limited), and at every limit of ``--limits`` (s) the time-limited methods ``joint``,
+``gtsp_lkh`` (the GLKH-class peer) and ``gtsp`` (OR-Tools; its limit is its routing time, its
+up-front move checks come on top); then the free-move lower bound (``armtable bound``'s) and every
+gap to it. ``joint``'s and ``gtsp_lkh``'s plans are verified. ``--random K`` adds K random objects
+(N = 25..75, seeds 5000..). The run writes ``--out`` after every object and skips the objects
+already there, so it can be stopped (Ctrl-C) and resumed.
 """
 
 from __future__ import annotations
@@ -17,135 +21,136 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from armtable.planners.bound import instance_bound
 from armtable.planners.fileio import read_json, write_atomic, write_json
-from armtable.planners.methods.gtsp import solve_gtsp
-from armtable.planners.methods.joint import JointOptimizer, JointOptions
-from armtable.planners.methods.paper import Solver, SolverOptions
-from armtable.planners.methods.robotsp import solve_robotsp
+from armtable.planners.methods import make_options, solve
 from armtable.planners.problem.generator import PAPER_OBJECTS, paper_instance, random_instance
+from armtable.planners.problem.instance import Instance
 from armtable.planners.verify import verify_solution
+
+#: The time-limited methods, run at every limit.
+TIMED = ("joint", "gtsp_lkh", "gtsp")
+
+
+def _run(inst: Instance, method: str, verify: bool = False, **fields: Any) -> dict[str, Any]:
+    start = time.perf_counter()
+    sol = solve(inst, method, make_options(method, **fields))
+    row: dict[str, Any] = {"T": sol.working_time, "calc_s": time.perf_counter() - start}
+    if "improvements" in sol.stats:
+        row["improvements"] = sol.stats["improvements"]  # [calc time (s), T (s)] of each new best
+    if verify:
+        row["valid"] = bool(sol.feasible and verify_solution(inst, sol.to_dict()).valid)
+    return row
+
+
+def measure(inst: Instance, limits: list[float]) -> dict[str, Any]:
+    """Every method on ``inst``, one at a time, and the bound; see the module docstring."""
+    paper = {m: _run(inst, m) for m in ("dm", "rs_dm1")}
+    best_method = min(paper, key=lambda m: paper[m]["T"])
+    row: dict[str, Any] = {"object": inst.name, "n_goals": inst.n_goals, "paper": paper,
+                           "paper_best_method": best_method, "robotsp": _run(inst, "robotsp"), "timed": {}}  # fmt: skip
+    for limit in limits:
+        row["timed"][f"{limit:g}"] = {m: _run(inst, m, verify=m != "gtsp", time_limit=limit) for m in TIMED}
+    best_known = min([paper[best_method]["T"], *(r["T"] for t in row["timed"].values() for r in t.values())])
+    start = time.perf_counter()
+    bound = instance_bound(inst, upper=best_known, kind="free")
+    row["bound"] = {"value": bound.value, "calc_s": time.perf_counter() - start, "converged": bound.converged,
+                    "moves_examined": bound.moves_examined}  # fmt: skip
+    return row
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--objects", nargs="*", default=list(PAPER_OBJECTS))
     parser.add_argument("--random", type=int, default=0)
-    parser.add_argument("--time-limit", type=float, default=60.0)
-    parser.add_argument("--gtsp-limit", type=float, default=20.0)
+    parser.add_argument("--limits", nargs="+", type=float, default=[10.0, 60.0])
     parser.add_argument("--out", default="benchmarks/results/beyond.json")
     parser.add_argument("--figure", default=None, help="also draw joint's anytime curves (PNG)")
     parser.add_argument("--markdown", default=None, help="also write the table as Markdown")
     parser.add_argument("--report", default=None, metavar="JSON", help="only redraw table and figure from a run's JSON")
     args = parser.parse_args()
     if args.report:
-        rows = read_json(Path(args.report))["rows"]
-        _outputs(rows, args)
+        report = read_json(Path(args.report))
+        _outputs(report["rows"], report["limits"], args)
         return 0
     instances = [paper_instance(n) for n in args.objects]
     rng = np.random.default_rng(2026)
     for k in range(args.random):
         n = int(rng.integers(25, 76))
         instances.append(random_instance(n, np.random.default_rng(5000 + k), name=f"random{k}_n{n}"))
-    rows = []
-    header = (f"{'object':>14} {'N':>3} {'paper':>16} {'joint':>16} {'robotsp':>16} {'gtsp':>16} {'bound':>7}"
-              f" {'joint vs paper':>14}")  # fmt: skip
-    print(header)
-    for inst in instances:
-        paper = {}
-        for method in ("dm", "rs_dm1"):
-            start = time.perf_counter()
-            sol = Solver(inst, SolverOptions(method=method)).solve()
-            paper[method] = (sol.working_time, time.perf_counter() - start)
-        best_method = min(paper, key=lambda m: paper[m][0])
-        start = time.perf_counter()
-        joint = JointOptimizer(inst, JointOptions(time_limit=args.time_limit)).solve()
-        joint_calc = time.perf_counter() - start
-        start = time.perf_counter()
-        peer = solve_robotsp(inst)
-        peer_calc = time.perf_counter() - start
-        start = time.perf_counter()
-        gtsp = solve_gtsp(inst, time_limit=args.gtsp_limit)
-        gtsp_calc = time.perf_counter() - start
-        bound = instance_bound(inst, upper=joint.working_time, kind="free")
-        valid = verify_solution(inst, joint.to_dict()).valid
-        gain = 1.0 - joint.working_time / paper[best_method][0]
-        row = {
-            "object": inst.name,
-            "n_goals": inst.n_goals,
-            "paper_best_method": best_method,
-            "paper": {m: {"T": t, "calc_s": c} for m, (t, c) in paper.items()},
-            "joint": {
-                "T": joint.working_time,
-                "calc_s": joint_calc,
-                "valid": valid,
-                "kicks": joint.stats["kicks"],
-                "improvements": joint.stats["improvements"],  # [calc time (s), T (s)] of each new best
-            },
-            "robotsp": {"T": peer.working_time, "calc_s": peer_calc},
-            "gtsp": {"T": gtsp.working_time, "calc_s": gtsp_calc},
-            "bound": bound.value,
-            "gaps": {
-                "paper": bound.gap(paper[best_method][0]),
-                "joint": bound.gap(joint.working_time),
-                "robotsp": bound.gap(peer.working_time),
-                "gtsp": bound.gap(gtsp.working_time),
-            },
-            "joint_gain_vs_paper": gain,
-        }
-        rows.append(row)
-        t_p, c_p = paper[best_method]
-        print(
-            f"{inst.name:>14} {inst.n_goals:3d} {t_p:7.4f} ({c_p:5.1f}s) {joint.working_time:7.4f} ({joint_calc:5.1f}s)"
-            f" {peer.working_time:7.4f} ({peer_calc:5.1f}s) {gtsp.working_time:7.4f} ({gtsp_calc:5.1f}s)"
-            f" {bound.value:7.4f} {100 * gain:13.1f}%"
-            f"{'' if valid else '  INVALID'}",
-            flush=True,
-        )
-        write_json(Path(args.out), {"time_limit_s": args.time_limit, "rows": rows})  # after every row
+    out = Path(args.out)
+    previous = read_json(out) if out.is_file() else {}
+    rows = previous.get("rows", []) if previous.get("limits") == args.limits else []
+    done = {r["object"] for r in rows}
+    try:
+        for inst in instances:
+            if inst.name in done:
+                continue
+            print(f"{inst.name} (N={inst.n_goals}) ...", file=sys.stderr, flush=True)
+            rows.append(measure(inst, args.limits))
+            print(_line(rows[-1], args.limits), file=sys.stderr, flush=True)
+            write_json(out, {"limits": args.limits, "rows": rows})  # after every object
+    except KeyboardInterrupt:
+        print("interrupted: keeping the objects done", file=sys.stderr)
     print(f"wrote {args.out}", file=sys.stderr)
-    _outputs(rows, args)
+    _outputs(rows, args.limits, args)
     return 0
 
 
-def _outputs(rows: list[dict], args: argparse.Namespace) -> None:
-    gains = [r["joint_gain_vs_paper"] for r in rows]
-    if gains:
-        print(f"joint vs the best paper method: min {100 * min(gains):.1f}%, mean {100 * np.mean(gains):.1f}%")
+def _line(row: dict[str, Any], limits: list[float]) -> str:
+    paper = row["paper"][row["paper_best_method"]]["T"]
+    parts = [f"{row['object']}: paper {paper:.4f}", f"robotsp {row['robotsp']['T']:.4f}"]
+    for limit in limits:
+        timed = row["timed"][f"{limit:g}"]
+        parts.append(f"{limit:g} s: " + ", ".join(f"{m} {timed[m]['T']:.4f}" for m in TIMED))
+    return "; ".join(parts) + f"; bound {row['bound']['value']:.4f}"
+
+
+def _outputs(rows: list[dict], limits: list[float], args: argparse.Namespace) -> None:
     if args.markdown:
-        write_atomic(Path(args.markdown), markdown_table(rows))
+        write_atomic(Path(args.markdown), markdown_table(rows, limits))
         print(f"wrote {args.markdown}", file=sys.stderr)
     if args.figure:
-        anytime_figure(rows, Path(args.figure))
+        anytime_figure(rows, limits, Path(args.figure))
         print(f"wrote {args.figure}", file=sys.stderr)
 
 
-def markdown_table(rows: list[dict]) -> str:
-    """One line per object: T (s) and calc time (s) of each method, the bound, gaps and joint's gain."""
-    lines = [
-        "| object | N | paper best: T (calc) | joint: T (calc) | robotsp: T (calc) | gtsp: T (calc) | bound |"
-        " gap paper / joint / robotsp / gtsp | joint vs paper |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
-    ]
+def markdown_table(rows: list[dict], limits: list[float]) -> str:
+    """T (s) of every method per object, the bound, the gaps to it, and who is best at each limit."""
+    head = "| object | N | paper best | robotsp | " + " | ".join(
+        f"{m} {t:g} s" for t in limits for m in TIMED) + " | bound | gaps to the bound (paper / " + " / ".join(
+        f"{m} {t:g}" for t in limits for m in TIMED) + ") |"  # fmt: skip
+    rule = "| --- | ---: | ---: | ---: | " + " | ".join("---:" for _ in limits for _ in TIMED) + " | ---: | ---: |"
+    lines = [head, rule]
+    wins = {f"{t:g}": {m: 0 for m in TIMED} for t in limits}
     for r in rows:
         p = r["paper"][r["paper_best_method"]]
-        cells = [f"{r[m]['T']:.3f} ({r[m]['calc_s']:.0f} s)" for m in ("joint", "robotsp", "gtsp")]
-        gaps = " / ".join(f"{100 * r['gaps'][m]:.0f}%" for m in ("paper", "joint", "robotsp", "gtsp"))
-        lines.append(
-            f"| {r['object']} | {r['n_goals']} | {p['T']:.3f} ({p['calc_s']:.0f} s, {r['paper_best_method']}) |"
-            f" {' | '.join(cells)} | {r['bound']:.3f} | {gaps} | {-100 * r['joint_gain_vs_paper']:+.1f}% |"
-        )
-    gains = np.array([r["joint_gain_vs_paper"] for r in rows])
-    lines += ["", f"joint against the best paper method: {-100 * gains.max():+.1f}% to {-100 * gains.min():+.1f}%"
-              f" (mean {-100 * gains.mean():+.1f}%) over {len(rows)} objects.", ""]  # fmt: skip
-    return "\n".join(lines)
+        bound = r["bound"]["value"]
+        cells, gaps = [], [f"{100 * (p['T'] / bound - 1):.0f}"]
+        for t in limits:
+            timed = r["timed"][f"{t:g}"]
+            best = min(TIMED, key=lambda m: timed[m]["T"])
+            wins[f"{t:g}"][best] += 1
+            for m in TIMED:
+                mark = "**" if m == best else ""
+                cells.append(f"{mark}{timed[m]['T']:.3f}{mark}" + ("" if timed[m].get("valid", True) else " (invalid)"))
+                gaps.append(f"{100 * (timed[m]['T'] / bound - 1):.0f}")
+        lines.append(f"| {r['object']} | {r['n_goals']} | {p['T']:.3f} ({r['paper_best_method']}) | "
+                     f"{r['robotsp']['T']:.3f} | " + " | ".join(cells) + f" | {bound:.3f} | " + " / ".join(gaps)
+                     + " % |")  # fmt: skip
+    lines.append("")
+    for t in limits:
+        w = wins[f"{t:g}"]
+        lines.append(f"Best at {t:g} s: " + ", ".join(f"{m} on {w[m]}" for m in TIMED) + f" of {len(rows)} objects.")
+    return "\n".join(lines) + "\n"
 
 
-def anytime_figure(rows: list[dict], out: Path) -> None:
-    """T of ``joint``'s best so far against calc time, relative to the best paper method (PNG)."""
+def anytime_figure(rows: list[dict], limits: list[float], out: Path) -> None:
+    """T of ``joint``'s best so far (its longest limit) against calc time, relative to the best paper method (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -158,7 +163,8 @@ def anytime_figure(rows: list[dict], out: Path) -> None:
         if r["n_goals"] and not r["object"].startswith("obj"):
             continue  # the paper objects only: one line each stays readable
         paper = r["paper"][r["paper_best_method"]]["T"]
-        pts = np.array(r["joint"]["improvements"] + [[r["joint"]["calc_s"], r["joint"]["T"]]])
+        joint = r["timed"][f"{max(limits):g}"]["joint"]
+        pts = np.array(joint["improvements"] + [[joint["calc_s"], joint["T"]]])
         ax.step(pts[:, 0], pts[:, 1] / paper, where="post", label=f"{r['object']} (N={r['n_goals']})")
     ax.axhline(0.95, color="grey", linestyle="--", linewidth=1.0, label="5 % below the paper's best")
     ax.axhline(1.0, color="black", linewidth=0.8)

@@ -1,6 +1,6 @@
 """Stronger relaxations than the free-move bound, measured on small objects: why the bound stops there.
 
-    pip install highspy    # HiGHS, for the LP
+    pip install -e ".[lp]"    # HiGHS, for the LP
     python benchmarks/bound_relaxations.py [--objects 1 8] [--out benchmarks/results/bound_relaxations.json]
 
 On the optimality benchmark's objects ``optKK`` (``random_instance(N, default_rng(7000 + k))``,

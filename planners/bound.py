@@ -8,8 +8,8 @@ found by subgradient ascent; :func:`held_karp_bound`). Two matrices:
 - **cheapest move** (:func:`lower_bound`, ``"held_karp_cheapest_move"``): the cheapest move
   between *any* candidate configuration of a and *any* of b (eq. 3, collisions ignored). Instant,
   and weak: plans are 130 to 210 % above it on the paper's objects. Most cheap moves between two
-  goals collide (on obj1, a pair's first free move is on average the 10,000th cheapest), so the
-  matrix is far below what a plan can use.
+  goals collide (finding every pair's cheapest free move on obj1 takes 3.3 M checks, 10,000 per
+  pair), so the matrix is far below what a plan can use.
 - **cheapest free move** (:func:`free_move_bound`, ``"held_karp_free_moves"``, the default of
   ``armtable bound`` and of the solution stats): the cheapest *collision-free* move between the
   two goals, or the detour through a via point when that is cheaper

@@ -7,7 +7,7 @@
 # workers on a 2-core machine halve each one's speed. benchmarks/beyond.py makes the same
 # comparison with the lower bound, the gaps and joint's anytime curves.
 name: beyond
-description: joint, robotsp and gtsp against dm and rs_dm1 on obj1..obj6
+description: joint, robotsp, gtsp and gtsp_lkh against dm and rs_dm1 on obj1..obj6
 time_limit: 60
 seeds: [0]
 instances: [obj1, obj2, obj3, obj4, obj5, obj6]
@@ -17,3 +17,4 @@ methods:
   - joint
   - robotsp
   - {method: gtsp, time_limit: 20}
+  - gtsp_lkh
