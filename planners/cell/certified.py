@@ -59,6 +59,7 @@ __all__ = [
     "lever_arms",
     "motion_bound",
     "move_clearance",
+    "reach_arms",
 ]
 
 #: Tolerance (m) of the certified check: a pair within ``margin + tol`` of contact (by the distance
@@ -139,6 +140,43 @@ def _arm_box_levers(link: int, corners: np.ndarray, offsets: np.ndarray) -> np.n
             chain = np.linalg.norm(offsets[i + 1 : link], axis=1).sum()
             lever[i] = _perp(offsets[i], axis) + chain + reach
     return lever
+
+
+def _arm_box_reach(link: int, corners: np.ndarray, offsets: np.ndarray, base_xy: float) -> np.ndarray:
+    """``(7,)`` (m): column 0 the box's distance from the table axis, column i its distance from joint i's origin.
+
+    Bounds valid at every configuration (triangle inequality along the chain of link offsets);
+    ``base_xy``: horizontal distance of the arm's base from the table axis.
+    """
+    if link == 7:  # tcp: rigid on the flange
+        link, corners = 6, corners + offsets[6]
+    out = np.zeros(7)
+    reach = np.linalg.norm(corners, axis=1).max()  # from the link's origin, any configuration
+    chain = np.linalg.norm(offsets[1:link], axis=1)  # |origin of link j+1 - origin of link j|, j = 1..link-1
+    for i in range(1, link + 1):
+        out[i] = chain[i - 1 :].sum() + reach
+    out[0] = base_xy + (out[1] if link >= 1 else reach)
+    return out
+
+
+def reach_arms(cell: Cell, boxes: CellBoxes | None = None) -> np.ndarray:
+    """Distances that bound how fast each arm box's velocity can change, valid at every configuration.
+
+    Returns ``(Ba, 7)`` (m): ``[b, 0]`` no point of arm box ``b`` is further from the table axis
+    than this; ``[b, i]`` (i = 1..6) none is further from the origin of joint i (the origin of
+    link_i, a point on its axis). With the lever arms (:func:`lever_arms`) they bound the
+    second derivative of a point's path in the table frame (see
+    :mod:`armtable.planners.cell.certified_kernel`, ``_motion``).
+    """
+    boxes = boxes or CellBoxes.of(cell)
+    offsets = _link_offsets(cell)
+    base_xy = float(np.hypot(*boxes.world_from_base[:2, 3]))
+    return np.array(
+        [
+            _arm_box_reach(int(k), boxes.arm_local[b, :3, 3] + _SIGNS * boxes.arm_half[b], offsets, base_xy)
+            for b, k in enumerate(boxes.arm_link_index)
+        ]
+    ).reshape(-1, 7)
 
 
 def lever_arms(cell: Cell, boxes: CellBoxes | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -235,11 +273,11 @@ def _run(
     q_a, q_b = _as_moves(q_a), _as_moves(q_b)
     if q_a.shape != q_b.shape or q_a.shape[-1] != 7:
         raise ValueError(f"expected two (M, 7) arrays, got {q_a.shape} and {q_b.shape}")
-    arm, table, geo = _prepared(cell, boxes, float(margin))
+    arm, table, reach, geo = _prepared(cell, boxes, float(margin))
     serial, threaded, threads = _KERNELS or _load_kernels()
     if len(q_a) < SERIAL_BELOW or threads() == 1:
-        return serial(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 1)
-    return threaded(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 64)
+        return serial(q_a, q_b, arm, table, reach, geo, float(tol), float(fraction), report, 1)
+    return threaded(q_a, q_b, arm, table, reach, geo, float(tol), float(fraction), report, 64)
 
 
 #: ``(serial kernel, threaded kernel, numba.get_num_threads)`` once loaded (numba is imported on first use).
@@ -263,8 +301,8 @@ def _load_kernels() -> tuple:
 _PREPARED: dict[tuple[int, int, float], tuple] = {}
 
 
-def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.ndarray, np.ndarray, tuple]:
-    """``(arm levers, table levers, geometry)`` for the kernel, computed once per cell, boxes and margin."""
+def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
+    """``(arm levers, table levers, arm reach, geometry)`` for the kernel, once per cell, boxes and margin."""
     key = (id(cell), id(boxes), margin)
     entry = _PREPARED.get(key)
     if entry is None:
@@ -272,7 +310,7 @@ def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.nd
             _PREPARED.clear()
         own = boxes or CellBoxes.of(cell)
         arm, table = lever_arms(cell, own)
-        entry = _PREPARED[key] = (cell, boxes, arm, table, _geometry(cell, own, margin))
+        entry = _PREPARED[key] = (cell, boxes, arm, table, reach_arms(cell, own), _geometry(cell, own, margin))
     return entry[2:]
 
 

@@ -192,6 +192,7 @@ def _scratch(n_arm, n_tab):
         np.zeros(n_arm, dtype=np.bool_),  # 16 arm box rotation posed
         np.empty((n_arm, 3)),  # 17 arm box centres in the base
         np.empty(n_arm),  # 18 arm box local speeds
+        np.empty(n_arm),  # 19 arm box first-order speeds (Taylor bound)
     )
 
 
@@ -211,8 +212,8 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
     """
     opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo
     Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv = work[:12]
-    pd, order, posed, cb, a1 = work[14], work[15], work[16], work[17], work[18]
-    speed, dq, a2, lever = motion
+    pd, order, posed, cb, a1, b1 = work[14], work[15], work[16], work[17], work[18], work[19]
+    speed, dq, a2, lever, dqs, b2 = motion
     for k in range(7):
         q[k] = qa[k] + s * (qb[k] - qa[k])
     _link_frames(q, opw, offsets, Rl, pl, t)
@@ -238,6 +239,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
         px, py, pz = ct * wx + st * wy, -st * wx + ct * wy, wz - top
         posed[m] = False
         a1[m] = np.inf
+        b1[m] = np.inf
         rm = arm_rho[m] + margin[m]
         if rm > rho_max:
             rho_max = rm
@@ -277,9 +279,10 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
         v = pv[p]
         reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
         if pd[p] < reach * reach and not posed[m]:
-            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1)
+            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1, dqs, b1)
             posed[m] = True
-        dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r)  # how far the pair may approach within r
+        # How far the pair may approach within r: the least of the three bounds.
+        dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r, (b1[m] + 0.5 * b2[m] * r) * r)
         need = max(tol, half_tol + dist / fraction)
         reach = arm_rho[m] + margin[m] + need
         if pd[p] >= reach * reach:  # the cheap bound covers the radius
@@ -294,7 +297,11 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
             return -1.0, e, e
         if e < need:
             c = fraction * (e - half_tol)
-            r = max(c / v, 2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)))
+            r = max(
+                c / v,
+                2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)),
+                2.0 * c / (b1[m] + np.sqrt(b1[m] * b1[m] + 2.0 * b2[m] * c)),
+            )
         pe[p] = e
     e_min = np.inf
     e_ball = np.inf
@@ -302,12 +309,12 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
         for p in range(n_pairs):
             m = p // n_tab
             e_min = min(e_min, pe[p])
-            e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r))
+            e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r, (b1[m] + 0.5 * b2[m] * r) * r))
     return r, e_min, e_ball
 
 
 @njit(cache=True, inline="always")
-def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1):
+def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1):
     """Rotation ``Rw[m]`` of arm box ``m`` (on link ``k``) in the world, and its local speed ``a1[m]``.
 
     ``a1[m]`` (m per unit s): ``sum_i |dq_i| L_i`` where ``L_i`` bounds, at this configuration,
@@ -315,12 +322,20 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1):
     motion relative to the table): centre distance plus half diagonal, at most the global lever.
     Within ``|s' - s| <= r`` the box's points move relative to the table by at most
     ``a1 r + a2 r^2 / 2`` (``a2``: the growth of those distances, see :func:`_motion`).
+
+    ``b1[m]`` (m per unit s): the first-order (Taylor) speed, ``|v| + |w| rho`` with ``v`` the
+    exact velocity of the box's centre and ``w`` the box's angular velocity, both relative to the
+    table, for the signed joint steps ``dqs`` (7,): joint motions that cancel count once, not
+    twice. Within ``|s' - s| <= r`` the box's points move relative to the table by at most
+    ``b1 r + b2 r^2 / 2`` (``b2``: a bound on their acceleration, see :func:`_motion`).
     """
     Rk = Rl[k]
     for i in range(3):
         for j in range(3):
             Rw[m, i, j] = Rwb[i, 0] * Rk[0, j] + Rwb[i, 1] * Rk[1, j] + Rwb[i, 2] * Rk[2, j]
     speed = dq[0] * (np.sqrt(ac[m, 0] * ac[m, 0] + ac[m, 1] * ac[m, 1]) + rho)
+    vx, vy, vz = 0.0, 0.0, 0.0  # velocity of the centre in the base (m per unit s)
+    wx, wy, wz = 0.0, 0.0, 0.0  # angular velocity in the base (rad per unit s)
     for i in range(1, min(k, 6) + 1):
         col = 2 if (i == 1 or i == 4 or i == 6) else 1  # joint axes: z, y, y, z, y, z
         ux, uy, uz = Rl[i, 0, col], Rl[i, 1, col], Rl[i, 2, col]
@@ -328,22 +343,57 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1):
         along = dx * ux + dy * uy + dz * uz
         off = np.sqrt(max(dx * dx + dy * dy + dz * dz - along * along, 0.0))
         speed += dq[i] * min(off + rho, lever[m, i])
+        w = dqs[i]
+        vx += w * (uy * dz - uz * dy)
+        vy += w * (uz * dx - ux * dz)
+        vz += w * (ux * dy - uy * dx)
+        wx, wy, wz = wx + w * ux, wy + w * uy, wz + w * uz
     a1[m] = speed
+    # In the world, less the table's motion (rotation dqs[0] about the world z axis).
+    w0 = dqs[0]
+    tx = Rwb[0, 0] * vx + Rwb[0, 1] * vy + Rwb[0, 2] * vz + w0 * ac[m, 1]
+    ty = Rwb[1, 0] * vx + Rwb[1, 1] * vy + Rwb[1, 2] * vz - w0 * ac[m, 0]
+    tz = Rwb[2, 0] * vx + Rwb[2, 1] * vy + Rwb[2, 2] * vz
+    ox = Rwb[0, 0] * wx + Rwb[0, 1] * wy + Rwb[0, 2] * wz
+    oy = Rwb[1, 0] * wx + Rwb[1, 1] * wy + Rwb[1, 2] * wz
+    oz = Rwb[2, 0] * wx + Rwb[2, 1] * wy + Rwb[2, 2] * wz - w0
+    # Rounding: the bound is a sum of non-negative terms, enlarged by a relative 1e-9.
+    b1[m] = (np.sqrt(tx * tx + ty * ty + tz * tz) + np.sqrt(ox * ox + oy * oy + oz * oz) * rho) * (1.0 + 1e-9)
 
 
 @njit(cache=True)
-def _motion(qa, qb, arm_lever, tab_lever, speed, dq, a2):
-    """Per-move motion bounds: pair speeds ``speed`` (Ba, Bt), ``|dq|`` (7,), growth ``a2`` (Ba,).
+def _motion(qa, qb, arm_lever, tab_lever, arm_reach, speed, dq, a2, dqs, b2):
+    """Per-move motion bounds: pair speeds ``speed`` (Ba, Bt), ``|dq|`` (7,), growth ``a2`` (Ba,),
+    the signed joint steps ``dqs`` (7,) and acceleration bounds ``b2`` (Ba,).
 
     ``speed[m, n]`` (m per unit s) bounds how fast arm box m and table-side box n approach in the
     world, at any configuration; ``a2[m] = sum_i |dq_i| W_i`` with ``W_i = sum_(j > i) lever_j
     |dq_j|`` (joints 1..6 for the table axis i = 0) bounds how fast box m's distances from the
     axes grow.
+
+    ``b2[m]`` (m per unit s^2) bounds the acceleration of any point ``p`` of arm box m in the
+    table frame, where the table axis is joint 0 of the chain: ``p' = sum_i dq_i u_i x (p - o_i)``
+    (axis ``u_i`` through ``o_i``), so ``p'' = sum_i dq_i (u_i' x (p - o_i) + u_i x (p' - o_i'))``
+    with ``|u_i'| <= S_i = sum_(j < i) |dq_j|`` and ``p' - o_i' = sum_(j < i) dq_j u_j x (p - o_i)
+    + sum_(j >= i) dq_j u_j x (p - o_j)``: ``|p''| <= sum_i |dq_i| (2 S_i D_i + sum_(j >= i)
+    |dq_j| L_j)``, ``D_i`` = ``arm_reach[m, i]`` (distance from ``o_i``), ``L_j`` the lever arms
+    (``arm_reach[m, 0]`` for the table axis).
     """
     n_arm, n_tab = arm_lever.shape[0], tab_lever.shape[0]
     for i in range(7):
-        dq[i] = abs(qb[i] - qa[i])
+        dqs[i] = qb[i] - qa[i]
+        dq[i] = abs(dqs[i])
     for m in range(n_arm):
+        acc = 0.0
+        tail = 0.0  # sum over j >= i of L_j |dq_j|, from the last joint down
+        before = 0.0
+        for i in range(7):
+            before += dq[i]
+        for i in range(6, -1, -1):
+            before -= dq[i]  # S_i = sum over j < i
+            tail += (arm_reach[m, 0] if i == 0 else arm_lever[m, i]) * dq[i]
+            acc += dq[i] * (2.0 * max(before, 0.0) * arm_reach[m, i] + tail)
+        b2[m] = acc * (1.0 + 1e-9)
         arm = 0.0
         grow = 0.0
         tail = 0.0  # sum over j > i of lever_j |dq_j|, from the last joint down
@@ -398,11 +448,12 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
     return True, e_min, e_cert, evals
 
 
-def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report, n_chunks):
+def _certified_moves_py(qa, qb, arm_lever, tab_lever, arm_reach, geo, tol, fraction, report, n_chunks):
     """Certified verdicts of moves ``qa[m] -> qb[m]`` (M, 7).
 
     ``arm_lever`` (Ba, 7), ``tab_lever`` (Bt, 7): metres per radian of each joint (see
-    :func:`armtable.planners.cell.certified.lever_arms`). The moves are worked in at most
+    :func:`armtable.planners.cell.certified.lever_arms`); ``arm_reach`` (Ba, 7) m (see
+    :func:`armtable.planners.cell.certified.reach_arms`). The moves are worked in at most
     ``n_chunks`` chunks, one set of work buffers each (1 on the calling thread: small batches
     then pay for one set). Returns ``free`` (M,) bool, ``e_min`` (M,), ``e_cert`` (M,) metres
     (inf unless ``report``) and ``evaluations`` (M,) int64.
@@ -420,9 +471,11 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report
         speed = np.empty((n_arm, n_tab))
         dq = np.empty(7)
         a2 = np.empty(n_arm)
+        dqs = np.empty(7)
+        b2 = np.empty(n_arm)
         for mv in range(c * chunk, min((c + 1) * chunk, n_moves)):
-            _motion(qa[mv], qb[mv], arm_lever, tab_lever, speed, dq, a2)
-            motion = (speed, dq, a2, arm_lever)
+            _motion(qa[mv], qb[mv], arm_lever, tab_lever, arm_reach, speed, dq, a2, dqs, b2)
+            motion = (speed, dq, a2, arm_lever, dqs, b2)
             free[mv], e_min[mv], e_cert[mv], evals[mv] = _certify(
                 qa[mv], qb[mv], geo, motion, tol, fraction, report, work
             )
