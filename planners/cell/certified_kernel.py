@@ -103,7 +103,8 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     Boxes: centres (3,), rotations (3, 3) (columns = axes), half sizes (3,). Stops as soon as a
     gap reaches ``enough``. Non-positive when no axis separates them (they overlap; the value is
     then not the largest negative gap, cross axes that do not separate being skipped). ``R`` and
-    ``AbsR`` (3, 3) are scratch buffers.
+    ``AbsR`` (3, 3) are scratch buffers. Returns ``(gap, gap_b, j_b)``: also the largest gap over
+    b's face normals examined and its axis (column of ``Rb``; -1 if none was).
     """
     for i in range(3):
         for j in range(3):
@@ -114,6 +115,7 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     t1 = Ra[0, 1] * d0 + Ra[1, 1] * d1 + Ra[2, 1] * d2
     t2 = Ra[0, 2] * d0 + Ra[1, 2] * d1 + Ra[2, 2] * d2
     best = -np.inf
+    best_b, j_b = -np.inf, -1
     # Face normals of a.
     for i in range(3):
         ti = t0 if i == 0 else (t1 if i == 1 else t2)
@@ -121,15 +123,17 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
         if g > best:
             best = g
             if best >= enough:
-                return best
+                return best, best_b, j_b
     # Face normals of b.
     for j in range(3):
         g = abs(t0 * R[0, j] + t1 * R[1, j] + t2 * R[2, j])
         g -= AbsR[0, j] * ha[0] + AbsR[1, j] * ha[1] + AbsR[2, j] * ha[2] + hb[j]
+        if g > best_b:
+            best_b, j_b = g, j
         if g > best:
             best = g
             if best >= enough:
-                return best
+                return best, best_b, j_b
     # Edge cross products A_i x B_j, length sqrt(1 - R_ij^2) (i1 = i+1, i2 = i+2 cyclic).
     for i in range(3):
         i1 = (i + 1) % 3
@@ -153,8 +157,8 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
             if g > best:
                 best = g
                 if best >= enough:
-                    return best
-    return best
+                    return best, best_b, j_b
+    return best, best_b, j_b
 
 
 @njit(cache=True)
@@ -164,7 +168,7 @@ def pair_gaps_kernel(ca, Ra, ha, cb, Rb, hb):
     R = np.empty((3, 3))
     AbsR = np.empty((3, 3))
     for i in range(ca.shape[0]):
-        out[i] = _gap(ca[i], Ra[i], ha[i], cb[i], Rb[i], hb[i], np.inf, R, AbsR)
+        out[i] = _gap(ca[i], Ra[i], ha[i], cb[i], Rb[i], hb[i], np.inf, R, AbsR)[0]
     return out
 
 
@@ -193,38 +197,77 @@ def _scratch(n_arm, n_tab):
         np.empty((n_arm, 3)),  # 17 arm box centres in the base
         np.empty(n_arm),  # 18 arm box local speeds
         np.empty(n_arm),  # 19 arm box first-order speeds (Taylor bound)
+        np.empty(QUEUE),  # 20 queue: point of the evaluation that left the part
+        np.empty((QUEUE, n_pairs)),  # 21 queue: that evaluation's pair bounds
+        np.empty((n_arm, 3)),  # 22 arm box centre velocities relative to the table (world axes)
+        np.empty((n_arm, 3)),  # 23 arm box angular velocities relative to the table (world axes)
     )
 
 
 @njit(cache=True, inline="always")
-def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
+def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, par_e):
     """Certify a ball ``|s' - s| <= r`` of the move ``qa -> qb`` (7,) around ``s``.
 
     ``motion``: the move's bounds of :func:`_motion` and the arm's lever arms (Ba, 7). Returns
     ``(r, e_min, e_ball)``: the radius (at most ``cap``; -1 if a pair's clearance above its
     margin is at most ``tol``), and with ``report`` the smallest clearance lower bound above the
-    margin at ``s`` and the smallest over the ball (m; else inf). A pair is first bounded cheaply,
-    by the distance from the arm box's centre to the table-side box (axis-aligned in the table
-    frame) less the arm box's half diagonal; the separating-axis bound only where that does not
-    cover the current radius. A pair may approach within ``r`` by the smaller of ``speed * r``
-    (global levers, world frame) and ``a1 r + a2 r^2 / 2`` (local levers, table frame, see
-    :func:`_pose`).
+    margin at ``s`` and the smallest over the ball (m; else inf). Leaves each pair's clearance
+    lower bound at ``s`` in ``work[10]`` (for the evaluations of the parts this one leaves).
+
+    A pair first gets a bound inherited from the evaluation at ``par_s`` whose ball left this
+    part: its bound there ``par_e[p]`` less the most the pair may approach from ``par_s`` to
+    ``s`` (the global speed bound). A pair whose inherited bound already covers ``cap`` is
+    neither posed nor measured again (its clearance over the ball follows from the bound at
+    ``s``, as for a measured one). The others are bounded cheaply, by the distance from the arm
+    box's centre to the table-side box (axis-aligned in the table frame) less the arm box's half
+    diagonal; the separating-axis bound only where that does not cover the current radius. A
+    pair may approach within ``r`` by the least of ``speed * r`` (global levers, world frame),
+    ``a1 r + a2 r^2 / 2`` (local levers, table frame) and ``b1 r + b2 r^2 / 2`` (first-order
+    Taylor bound, table frame; see :func:`_pose`).
     """
     opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo
     Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv = work[:12]
     pd, order, posed, cb, a1, b1 = work[14], work[15], work[16], work[17], work[18], work[19]
+    vel, omega = work[22], work[23]
     speed, dq, a2, lever, dqs, b2 = motion
+    n_tab = tab_c.shape[0]
+    n_arm = link_idx.shape[0]
+    half_tol = 0.5 * tol
+    step = abs(s - par_s)
+    # Pass 0: inherited bounds; pd < 0 marks the pairs still to be examined here.
+    n_open = 0
+    for m in range(n_arm):
+        posed[m] = False
+        a1[m] = np.inf
+        b1[m] = np.inf
+        for n in range(n_tab):
+            p = m * n_tab + n
+            v = speed[m, n]
+            pv[p] = v
+            e = par_e[p] - v * step
+            pe[p] = e
+            if e >= max(tol, half_tol + v * cap / fraction):
+                pd[p] = np.inf
+            else:
+                pd[p] = -1.0
+                n_open += 1
+    if n_open == 0:  # every pair is covered by its inherited bound: no configuration to compute
+        return _ball(cap, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, report)
     for k in range(7):
         q[k] = qa[k] + s * (qb[k] - qa[k])
     _link_frames(q, opw, offsets, Rl, pl, t)
     ct, st = place_table(q[0], tab_c, top, Rt, tc)
-    n_tab = tab_c.shape[0]
-    half_tol = 0.5 * tol
-    n_pairs = link_idx.shape[0] * n_tab
-    rho_max = -np.inf  # largest arm_rho + margin over the arm boxes
-    v_max = -np.inf  # largest pair speed
-    # Pass 1: box centres, cheap bounds (squared centre-to-box distances), pairs by that distance.
-    for m in range(link_idx.shape[0]):
+    rho_max = -np.inf  # largest arm_rho + margin over the open pairs' arm boxes
+    v_max = -np.inf  # largest open pair speed
+    # Pass 1: box centres, cheap bounds (squared centre-to-box distances), open pairs by that distance.
+    n_sorted = 0
+    for m in range(n_arm):
+        wanted = False
+        for n in range(n_tab):
+            if pd[m * n_tab + n] < 0.0:
+                wanted = True
+        if not wanted:
+            continue
         k = link_idx[m]
         # Centre in the base, then the world (the same operations as _matvec plus the origin).
         v0, v1, v2 = arm_c[m, 0], arm_c[m, 1], arm_c[m, 2]
@@ -237,14 +280,13 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
         wz = Rwb[2, 0] * x + Rwb[2, 1] * y + Rwb[2, 2] * z + pwb[2]
         ac[m, 0], ac[m, 1], ac[m, 2] = wx, wy, wz
         px, py, pz = ct * wx + st * wy, -st * wx + ct * wy, wz - top
-        posed[m] = False
-        a1[m] = np.inf
-        b1[m] = np.inf
         rm = arm_rho[m] + margin[m]
-        if rm > rho_max:
-            rho_max = rm
         for n in range(n_tab):
             p = m * n_tab + n
+            if pd[p] >= 0.0:
+                continue
+            if rm > rho_max:
+                rho_max = rm
             gx = max(abs(px - tab_c[n, 0]) - tab_h[n, 0], 0.0)
             gy = max(abs(py - tab_c[n, 1]) - tab_h[n, 1], 0.0)
             gz = max(abs(pz - tab_c[n, 2]) - tab_h[n, 2], 0.0)
@@ -252,57 +294,76 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
             if d2 == 0.0:  # the arm box's centre is inside the table-side box
                 return -1.0, -margin[m], -margin[m]
             pd[p] = d2
-            v = speed[m, n]
-            pv[p] = v
+            v = pv[p]
             if v > v_max:
                 v_max = v
-            i = p
+            i = n_sorted
             while i > 0 and pd[order[i - 1]] > d2:
                 order[i] = order[i - 1]
                 i -= 1
             order[i] = p
+            n_sorted += 1
     # Pass 2: nearest pairs first, the separating-axis bound where the cheap one does not cover r.
     r = cap
-    for i in range(n_pairs):
+    for i in range(n_sorted):
         p = order[i]
         # Every pair from here on is at least this far: when even the largest reach any of them
         # could have (rounding is monotone) does not get there, none is examined nor posed.
         far = rho_max + max(tol, half_tol + v_max * r / fraction)
         if pd[p] >= far * far:
-            if report:
-                for j in range(i, n_pairs):
-                    p = order[j]
-                    m = p // n_tab
-                    pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+            for j in range(i, n_sorted):
+                p = order[j]
+                m = p // n_tab
+                pe[p] = max(pe[p], np.sqrt(pd[p]) - arm_rho[m] - margin[m])
             break
         m, n = p // n_tab, p % n_tab
         v = pv[p]
         reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
         if pd[p] < reach * reach and not posed[m]:
-            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1, dqs, b1)
+            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1, dqs, b1, vel, omega)
             posed[m] = True
         # How far the pair may approach within r: the least of the three bounds.
         dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r, (b1[m] + 0.5 * b2[m] * r) * r)
         need = max(tol, half_tol + dist / fraction)
         reach = arm_rho[m] + margin[m] + need
+        e = max(pe[p], np.sqrt(pd[p]) - arm_rho[m] - margin[m])
         if pd[p] >= reach * reach:  # the cheap bound covers the radius
-            if report:
-                pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+            pe[p] = e
             continue
-        e = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
-        g = _gap(ac[m], Rw[m], arm_h[m], tc[n], Rt, tab_h[n], need + margin[m], Rsat, AbsR) - margin[m]
-        if g > e:
-            e = g
+        g_b, j_b = -np.inf, -1
+        if e < need:
+            g, g_b, j_b = _gap(ac[m], Rw[m], arm_h[m], tc[n], Rt, tab_h[n], need + margin[m], Rsat, AbsR)
+            g -= margin[m]
+            g_b -= margin[m]
+            if g > e:
+                e = g
         if e <= tol:
             return -1.0, e, e
         if e < need:
             c = fraction * (e - half_tol)
-            r = max(
+            r_pair = max(
                 c / v,
                 2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)),
                 2.0 * c / (b1[m] + np.sqrt(b1[m] * b1[m] + 2.0 * b2[m] * c)),
             )
+            if j_b >= 0 and posed[m] and g_b > half_tol:
+                # Directional bound: the gap along a face normal u of the table-side box (fixed in
+                # the table frame) closes no faster than |u.v| + rho |u x w| plus b2 r / 2 per unit s.
+                ux, uy, uz = Rt[0, j_b], Rt[1, j_b], Rt[2, j_b]
+                wx, wy, wz = omega[m, 0], omega[m, 1], omega[m, 2]
+                cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+                rate = abs(ux * vel[m, 0] + uy * vel[m, 1] + uz * vel[m, 2])
+                rate = (rate + arm_rho[m] * np.sqrt(cx * cx + cy * cy + cz * cz)) * (1.0 + 1e-9)
+                c_b = fraction * (g_b - half_tol)
+                r_pair = max(r_pair, 2.0 * c_b / (rate + np.sqrt(rate * rate + 2.0 * b2[m] * c_b)))
+            r = min(r, r_pair)
         pe[p] = e
+    return _ball(r, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, report)
+
+
+@njit(cache=True, inline="always")
+def _ball(r, n_pairs, n_tab, pe, pv, a1, a2, b1, b2, report):
+    """``(r, e_min, e_ball)`` of :func:`_evaluate` from the pairs' bounds ``pe`` at ``s`` (inf without ``report``)."""
     e_min = np.inf
     e_ball = np.inf
     if report:
@@ -314,7 +375,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
 
 
 @njit(cache=True, inline="always")
-def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1):
+def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1, vel, omega):
     """Rotation ``Rw[m]`` of arm box ``m`` (on link ``k``) in the world, and its local speed ``a1[m]``.
 
     ``a1[m]`` (m per unit s): ``sum_i |dq_i| L_i`` where ``L_i`` bounds, at this configuration,
@@ -327,7 +388,8 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1):
     exact velocity of the box's centre and ``w`` the box's angular velocity, both relative to the
     table, for the signed joint steps ``dqs`` (7,): joint motions that cancel count once, not
     twice. Within ``|s' - s| <= r`` the box's points move relative to the table by at most
-    ``b1 r + b2 r^2 / 2`` (``b2``: a bound on their acceleration, see :func:`_motion`).
+    ``b1 r + b2 r^2 / 2`` (``b2``: a bound on their acceleration, see :func:`_motion`). ``v`` and
+    ``w`` (world axes) are left in ``vel[m]`` and ``omega[m]``.
     """
     Rk = Rl[k]
     for i in range(3):
@@ -357,6 +419,8 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1):
     ox = Rwb[0, 0] * wx + Rwb[0, 1] * wy + Rwb[0, 2] * wz
     oy = Rwb[1, 0] * wx + Rwb[1, 1] * wy + Rwb[1, 2] * wz
     oz = Rwb[2, 0] * wx + Rwb[2, 1] * wy + Rwb[2, 2] * wz - w0
+    vel[m, 0], vel[m, 1], vel[m, 2] = tx, ty, tz
+    omega[m, 0], omega[m, 1], omega[m, 2] = ox, oy, oz
     # Rounding: the bound is a sum of non-negative terms, enlarged by a relative 1e-9.
     b1[m] = (np.sqrt(tx * tx + ty * ty + tz * tz) + np.sqrt(ox * ox + oy * oy + oz * oz) * rho) * (1.0 + 1e-9)
 
@@ -416,10 +480,15 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
 
     ``e_min``: smallest clearance lower bound above the margin at the configurations examined;
     ``e_cert``: a lower bound on it over the whole segment (free moves: at least ``tol / 2``).
+    Each queued part keeps the point of the evaluation that left it and that evaluation's pair
+    bounds (``work[20]``, ``work[21]``), which :func:`_evaluate` inherits.
     """
-    lo_q, hi_q = work[12], work[13]
+    lo_q, hi_q, pe = work[12], work[13], work[10]
+    par_s, par_e = work[20], work[21]
     head, size = 0, 1
     lo_q[0], hi_q[0] = 0.0, 1.0
+    par_s[0] = 0.5
+    par_e[0, :] = -np.inf  # the first evaluation inherits nothing
     e_min, e_cert = np.inf, np.inf
     evals = 0
     while size > 0:
@@ -431,7 +500,7 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
         size -= 1
         lo, hi = lo_q[slot], hi_q[slot]
         mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        r, e, e_ball = _evaluate(mid, qa, qb, geo, motion, tol, fraction, half, report, work)
+        r, e, e_ball = _evaluate(mid, qa, qb, geo, motion, tol, fraction, half, report, work, par_s[slot], par_e[slot])
         evals += 1
         e_min = min(e_min, e)
         if r < 0.0:
@@ -441,9 +510,11 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
             if size + 2 > QUEUE:  # cannot happen for sane tolerances; stay conservative
                 return False, e_min, -np.inf, evals
             tail = (head + size) % QUEUE
-            lo_q[tail], hi_q[tail] = lo, mid - r
+            lo_q[tail], hi_q[tail], par_s[tail] = lo, mid - r, mid
+            par_e[tail, :] = pe
             tail = (tail + 1) % QUEUE
-            lo_q[tail], hi_q[tail] = mid + r, hi
+            lo_q[tail], hi_q[tail], par_s[tail] = mid + r, hi, mid
+            par_e[tail, :] = pe
             size += 2
     return True, e_min, e_cert, evals
 
