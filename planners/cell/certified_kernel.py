@@ -97,10 +97,11 @@ def _link_frames(q, opw, offsets, Rl, pl, t):
 
 
 @njit(cache=True, inline="always")
-def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
+def _gap(ca, Ra, ha, ia, cb, Rb, hb, ib, jb, enough, R, AbsR):
     """Largest separating-axis gap (m) of two boxes over the 15 unit axes: a distance lower bound.
 
-    Boxes: centres (3,), rotations (3, 3) (columns = axes), half sizes (3,). Stops as soon as a
+    Boxes: centres ``ca[ia]``, ``cb[ib]`` (3,), rotations ``Ra[ia]``, ``Rb[jb]`` (3, 3) (columns = axes),
+    half sizes ``ha[ia]``, ``hb[ib]`` (3,) (indices, not views: no reference counting). Stops as soon as a
     gap reaches ``enough``. Non-positive when no axis separates them (they overlap; the value is
     then not the largest negative gap, cross axes that do not separate being skipped). ``R`` and
     ``AbsR`` (3, 3) are scratch buffers. Returns ``(gap, gap_b, j_b)``: also the largest gap over
@@ -108,18 +109,18 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     """
     for i in range(3):
         for j in range(3):
-            R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
+            R[i, j] = Ra[ia, 0, i] * Rb[jb, 0, j] + Ra[ia, 1, i] * Rb[jb, 1, j] + Ra[ia, 2, i] * Rb[jb, 2, j]
             AbsR[i, j] = abs(R[i, j])
-    d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
-    t0 = Ra[0, 0] * d0 + Ra[1, 0] * d1 + Ra[2, 0] * d2
-    t1 = Ra[0, 1] * d0 + Ra[1, 1] * d1 + Ra[2, 1] * d2
-    t2 = Ra[0, 2] * d0 + Ra[1, 2] * d1 + Ra[2, 2] * d2
+    d0, d1, d2 = cb[ib, 0] - ca[ia, 0], cb[ib, 1] - ca[ia, 1], cb[ib, 2] - ca[ia, 2]
+    t0 = Ra[ia, 0, 0] * d0 + Ra[ia, 1, 0] * d1 + Ra[ia, 2, 0] * d2
+    t1 = Ra[ia, 0, 1] * d0 + Ra[ia, 1, 1] * d1 + Ra[ia, 2, 1] * d2
+    t2 = Ra[ia, 0, 2] * d0 + Ra[ia, 1, 2] * d1 + Ra[ia, 2, 2] * d2
     best = -np.inf
     best_b, j_b = -np.inf, -1
     # Face normals of a.
     for i in range(3):
         ti = t0 if i == 0 else (t1 if i == 1 else t2)
-        g = abs(ti) - ha[i] - (AbsR[i, 0] * hb[0] + AbsR[i, 1] * hb[1] + AbsR[i, 2] * hb[2])
+        g = abs(ti) - ha[ia, i] - (AbsR[i, 0] * hb[ib, 0] + AbsR[i, 1] * hb[ib, 1] + AbsR[i, 2] * hb[ib, 2])
         if g > best:
             best = g
             if best >= enough:
@@ -127,7 +128,7 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     # Face normals of b.
     for j in range(3):
         g = abs(t0 * R[0, j] + t1 * R[1, j] + t2 * R[2, j])
-        g -= AbsR[0, j] * ha[0] + AbsR[1, j] * ha[1] + AbsR[2, j] * ha[2] + hb[j]
+        g -= AbsR[0, j] * ha[ia, 0] + AbsR[1, j] * ha[ia, 1] + AbsR[2, j] * ha[ia, 2] + hb[ib, j]
         if g > best_b:
             best_b, j_b = g, j
         if g > best:
@@ -146,8 +147,8 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
                 continue
             j1 = (j + 1) % 3
             j2 = (j + 2) % 3
-            ra = ha[i1] * AbsR[i2, j] + ha[i2] * AbsR[i1, j]
-            rb = hb[j1] * AbsR[i, j2] + hb[j2] * AbsR[i, j1]
+            ra = ha[ia, i1] * AbsR[i2, j] + ha[ia, i2] * AbsR[i1, j]
+            rb = hb[ib, j1] * AbsR[i, j2] + hb[ib, j2] * AbsR[i, j1]
             g = abs(ti2 * R[i1, j] - ti1 * R[i2, j]) - ra - rb
             if g <= 0.0:
                 continue  # no separation: a bound <= 0 is all it could give
@@ -168,39 +169,50 @@ def pair_gaps_kernel(ca, Ra, ha, cb, Rb, hb):
     R = np.empty((3, 3))
     AbsR = np.empty((3, 3))
     for i in range(ca.shape[0]):
-        out[i] = _gap(ca[i], Ra[i], ha[i], cb[i], Rb[i], hb[i], np.inf, R, AbsR)[0]
+        out[i] = _gap(ca, Ra, ha, i, cb, Rb, hb, i, i, np.inf, R, AbsR)[0]
     return out
 
 
 @njit(cache=True)
 def _scratch(n_arm, n_tab):
-    """Work buffers of one thread."""
+    """Work buffers of one thread: views of one float buffer (one allocation), and two index buffers."""
     n_pairs = n_arm * n_tab
+    shapes = (72, 24, 6, 7, 3 * n_tab, 9, 9 * n_arm, 3 * n_arm, 9, 9, n_pairs, n_pairs, QUEUE, QUEUE, n_pairs,
+              3 * n_arm, n_arm, n_arm, QUEUE, QUEUE * n_pairs, 3 * n_arm, 3 * n_arm)  # fmt: skip
+    total = 0
+    for size in shapes:
+        total += size
+    buf = np.empty(total)
+    o = np.zeros(len(shapes) + 1, dtype=np.int64)
+    for i in range(len(shapes)):
+        o[i + 1] = o[i] + shapes[i]
+    buf[: o[2]] = 0.0  # link rotations and origins (entries the chain does not write stay 0)
+    buf[o[5] : o[6]] = 0.0  # table rotation (place_table writes only the non-zero entries)
     return (
-        np.zeros((8, 3, 3)),  # 0 link rotations
-        np.zeros((8, 3)),  # 1 link origins
-        np.empty(6),  # 2 OPW angles
-        np.empty(7),  # 3 configuration
-        np.empty((n_tab, 3)),  # 4 table box centres
-        np.zeros((3, 3)),  # 5 table rotation
-        np.empty((n_arm, 3, 3)),  # 6 arm box rotations (posed when needed)
-        np.empty((n_arm, 3)),  # 7 arm box centres
-        np.empty((3, 3)),  # 8 SAT R
-        np.empty((3, 3)),  # 9 SAT |R|
-        np.empty(n_pairs),  # 10 pair clearances above the margin
-        np.empty(n_pairs),  # 11 pair speeds
-        np.empty(QUEUE),  # 12 queue lo
-        np.empty(QUEUE),  # 13 queue hi
-        np.empty(n_pairs),  # 14 pair squared centre-to-box distances
+        buf[o[0] : o[1]].reshape((8, 3, 3)),  # 0 link rotations
+        buf[o[1] : o[2]].reshape((8, 3)),  # 1 link origins
+        buf[o[2] : o[3]],  # 2 OPW angles
+        buf[o[3] : o[4]],  # 3 configuration
+        buf[o[4] : o[5]].reshape((n_tab, 3)),  # 4 table box centres
+        buf[o[5] : o[6]].reshape((1, 3, 3)),  # 5 table rotation
+        buf[o[6] : o[7]].reshape((n_arm, 3, 3)),  # 6 arm box rotations (posed when needed)
+        buf[o[7] : o[8]].reshape((n_arm, 3)),  # 7 arm box centres
+        buf[o[8] : o[9]].reshape((3, 3)),  # 8 SAT R
+        buf[o[9] : o[10]].reshape((3, 3)),  # 9 SAT |R|
+        buf[o[10] : o[11]],  # 10 pair clearances above the margin
+        buf[o[11] : o[12]],  # 11 pair speeds
+        buf[o[12] : o[13]],  # 12 queue lo
+        buf[o[13] : o[14]],  # 13 queue hi
+        buf[o[14] : o[15]],  # 14 pair squared centre-to-box distances
         np.empty(n_pairs, dtype=np.int64),  # 15 pairs by that distance
         np.zeros(n_arm, dtype=np.bool_),  # 16 arm box rotation posed
-        np.empty((n_arm, 3)),  # 17 arm box centres in the base
-        np.empty(n_arm),  # 18 arm box local speeds
-        np.empty(n_arm),  # 19 arm box first-order speeds (Taylor bound)
-        np.empty(QUEUE),  # 20 queue: point of the evaluation that left the part
-        np.empty((QUEUE, n_pairs)),  # 21 queue: that evaluation's pair bounds
-        np.empty((n_arm, 3)),  # 22 arm box centre velocities relative to the table (world axes)
-        np.empty((n_arm, 3)),  # 23 arm box angular velocities relative to the table (world axes)
+        buf[o[15] : o[16]].reshape((n_arm, 3)),  # 17 arm box centres in the base
+        buf[o[16] : o[17]],  # 18 arm box local speeds
+        buf[o[17] : o[18]],  # 19 arm box first-order speeds (Taylor bound)
+        buf[o[18] : o[19]],  # 20 queue: point of the evaluation that left the part
+        buf[o[19] : o[20]].reshape((QUEUE, n_pairs)),  # 21 queue: that evaluation's pair bounds
+        buf[o[20] : o[21]].reshape((n_arm, 3)),  # 22 arm box centre velocities relative to the table (world axes)
+        buf[o[21] : o[22]].reshape((n_arm, 3)),  # 23 arm box angular velocities relative to the table (world axes)
     )
 
 
@@ -256,7 +268,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
     for k in range(7):
         q[k] = qa[k] + s * (qb[k] - qa[k])
     _link_frames(q, opw, offsets, Rl, pl, t)
-    ct, st = place_table(q[0], tab_c, top, Rt, tc)
+    ct, st = place_table(q[0], tab_c, top, Rt[0], tc)
     rho_max = -np.inf  # largest arm_rho + margin over the open pairs' arm boxes
     v_max = -np.inf  # largest open pair speed
     # Pass 1: box centres, cheap bounds (squared centre-to-box distances), open pairs by that distance.
@@ -332,7 +344,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
             continue
         g_b, j_b = -np.inf, -1
         if e < need:
-            g, g_b, j_b = _gap(ac[m], Rw[m], arm_h[m], tc[n], Rt, tab_h[n], need + margin[m], Rsat, AbsR)
+            g, g_b, j_b = _gap(ac, Rw, arm_h, m, tc, Rt, tab_h, n, 0, need + margin[m], Rsat, AbsR)
             g -= margin[m]
             g_b -= margin[m]
             if g > e:
@@ -349,7 +361,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
             if j_b >= 0 and posed[m] and g_b > half_tol:
                 # Directional bound: the gap along a face normal u of the table-side box (fixed in
                 # the table frame) closes no faster than |u.v| + rho |u x w| plus b2 r / 2 per unit s.
-                ux, uy, uz = Rt[0, j_b], Rt[1, j_b], Rt[2, j_b]
+                ux, uy, uz = Rt[0, 0, j_b], Rt[0, 1, j_b], Rt[0, 2, j_b]
                 wx, wy, wz = omega[m, 0], omega[m, 1], omega[m, 2]
                 cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
                 rate = abs(ux * vel[m, 0] + uy * vel[m, 1] + uz * vel[m, 2])
@@ -391,10 +403,9 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1, vel, omega
     ``b1 r + b2 r^2 / 2`` (``b2``: a bound on their acceleration, see :func:`_motion`). ``v`` and
     ``w`` (world axes) are left in ``vel[m]`` and ``omega[m]``.
     """
-    Rk = Rl[k]
     for i in range(3):
         for j in range(3):
-            Rw[m, i, j] = Rwb[i, 0] * Rk[0, j] + Rwb[i, 1] * Rk[1, j] + Rwb[i, 2] * Rk[2, j]
+            Rw[m, i, j] = Rwb[i, 0] * Rl[k, 0, j] + Rwb[i, 1] * Rl[k, 1, j] + Rwb[i, 2] * Rl[k, 2, j]
     speed = dq[0] * (np.sqrt(ac[m, 0] * ac[m, 0] + ac[m, 1] * ac[m, 1]) + rho)
     vx, vy, vz = 0.0, 0.0, 0.0  # velocity of the centre in the base (m per unit s)
     wx, wy, wz = 0.0, 0.0, 0.0  # angular velocity in the base (rad per unit s)
@@ -488,7 +499,9 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
     head, size = 0, 1
     lo_q[0], hi_q[0] = 0.0, 1.0
     par_s[0] = 0.5
-    par_e[0, :] = -np.inf  # the first evaluation inherits nothing
+    n_pairs = pe.shape[0]
+    for p in range(n_pairs):
+        par_e[0, p] = -np.inf  # the first evaluation inherits nothing
     e_min, e_cert = np.inf, np.inf
     evals = 0
     while size > 0:
@@ -510,11 +523,12 @@ def _certify(qa, qb, geo, motion, tol, fraction, report, work):
             if size + 2 > QUEUE:  # cannot happen for sane tolerances; stay conservative
                 return False, e_min, -np.inf, evals
             tail = (head + size) % QUEUE
+            other = (tail + 1) % QUEUE
             lo_q[tail], hi_q[tail], par_s[tail] = lo, mid - r, mid
-            par_e[tail, :] = pe
-            tail = (tail + 1) % QUEUE
-            lo_q[tail], hi_q[tail], par_s[tail] = mid + r, hi, mid
-            par_e[tail, :] = pe
+            lo_q[other], hi_q[other], par_s[other] = mid + r, hi, mid
+            for p in range(n_pairs):
+                par_e[tail, p] = pe[p]
+                par_e[other, p] = pe[p]
             size += 2
     return True, e_min, e_cert, evals
 
