@@ -54,12 +54,14 @@ __all__ = [
     "CERTIFIED_TOL",
     "TOOL_LINKS",
     "MoveClearance",
+    "TaylorBound",
     "box_distance_bound",
     "certified_moves_collide",
     "lever_arms",
     "motion_bound",
     "move_clearance",
     "reach_arms",
+    "taylor_bound",
 ]
 
 #: Tolerance (m) of the certified check: a pair within ``margin + tol`` of contact (by the distance
@@ -216,6 +218,38 @@ def motion_bound(
     arm, table = lever_arms(cell, boxes)
     dq = np.abs(np.atleast_2d(np.asarray(q_b, dtype=float)) - np.atleast_2d(np.asarray(q_a, dtype=float)))
     return dq @ arm.T, dq @ table.T
+
+
+class TaylorBound(NamedTuple):
+    """The kernel's first-order (Taylor) motion bound at one configuration of each move (:func:`taylor_bound`).
+
+    Within ``|s' - s| <= r`` no point of arm box ``b`` moves, relative to the table, further than
+    ``speed[m, b] * r + accel[m, b] * r**2 / 2``; along a fixed unit direction ``u`` of the table
+    frame its points' projections move by at most ``(|u . velocity| + rho |u x omega|) r +
+    accel r**2 / 2`` (``rho``: the box's half diagonal).
+
+    speed : (M, Ba) m per unit s, ``|velocity| + |omega| rho``.
+    accel : (M, Ba) m per unit s^2, a bound on the acceleration of the box's points, valid over the move.
+    velocity : (M, Ba, 3) m per unit s, of the box's centre relative to the table (world axes).
+    omega : (M, Ba, 3) rad per unit s, the box's angular velocity relative to the table (world axes).
+    """
+
+    speed: np.ndarray
+    accel: np.ndarray
+    velocity: np.ndarray
+    omega: np.ndarray
+
+
+def taylor_bound(
+    cell: Cell, q_a: ArrayLike, q_b: ArrayLike, s: ArrayLike, boxes: CellBoxes | None = None
+) -> TaylorBound:
+    """The first-order bound the kernel uses at ``q(s[m])`` of the moves ``q_a -> q_b`` ``(M, 7)``; ``s`` ``(M,)``."""
+    from armtable.planners.cell.certified_kernel import taylor_bounds_kernel
+
+    q_a, q_b = _as_moves(q_a), _as_moves(q_b)
+    s = np.ascontiguousarray(np.broadcast_to(np.asarray(s, dtype=float), (len(q_a),)))
+    arm, table, reach, geo = _prepared(cell, boxes, 0.0)
+    return TaylorBound(*taylor_bounds_kernel(q_a, q_b, s, arm, table, reach, geo))
 
 
 def _geometry(cell: Cell, boxes: CellBoxes, margin: float) -> tuple:

@@ -24,7 +24,7 @@ from numba import njit, prange
 
 from armtable.planners.cell.collision_kernel import place_table
 
-__all__ = ["certified_moves_kernel", "certified_moves_serial", "pair_gaps_kernel"]
+__all__ = ["certified_moves_kernel", "certified_moves_serial", "pair_gaps_kernel", "taylor_bounds_kernel"]
 
 #: Capacity of the interval queue of one move; past half of it the queue is worked depth first.
 QUEUE: int = 512
@@ -571,3 +571,39 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, arm_reach, geo, tol, fract
 certified_moves_kernel = njit(cache=True, parallel=True)(_certified_moves_py)
 #: The same on the calling thread (small batches do not pay for a thread pool; ``n_chunks`` 1).
 certified_moves_serial = njit(cache=True)(_certified_moves_py)
+
+
+@njit(cache=True)
+def taylor_bounds_kernel(qa, qb, s, arm_lever, tab_lever, arm_reach, geo):
+    """First-order terms of the kernel's Taylor bounds at ``q(s[m])`` of the moves ``qa[m] -> qb[m]`` (M, 7).
+
+    Returns ``b1`` (M, Ba) m per unit s (:func:`_pose`), ``b2`` (M, Ba) m per unit s^2
+    (:func:`_motion`), and the box centres' velocities and angular velocities relative to the
+    table, world axes, (M, Ba, 3) each. For tests of the bounds.
+    """
+    opw, offsets, Rwb, pwb, link_idx, arm_c, arm_rho = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[7]
+    n_arm, n_tab = arm_lever.shape[0], tab_lever.shape[0]
+    work = _scratch(n_arm, n_tab)
+    Rl, pl, t, q, Rw, ac, cb, a1, b1, vel, omega = (
+        work[0], work[1], work[2], work[3], work[6], work[7], work[17], work[18], work[19], work[22], work[23]
+    )
+    speed, dq, a2, dqs = np.empty((n_arm, n_tab)), np.empty(7), np.empty(n_arm), np.empty(7)
+    b2 = np.empty(n_arm)
+    out_b1, out_b2 = np.empty((qa.shape[0], n_arm)), np.empty((qa.shape[0], n_arm))
+    out_v, out_w = np.empty((qa.shape[0], n_arm, 3)), np.empty((qa.shape[0], n_arm, 3))
+    for mv in range(qa.shape[0]):
+        _motion(qa[mv], qb[mv], arm_lever, tab_lever, arm_reach, speed, dq, a2, dqs, b2)
+        for k in range(7):
+            q[k] = qa[mv, k] + s[mv] * (qb[mv, k] - qa[mv, k])
+        _link_frames(q, opw, offsets, Rl, pl, t)
+        for m in range(n_arm):
+            k = link_idx[m]
+            for i in range(3):
+                cb[m, i] = Rl[k, i, 0] * arm_c[m, 0] + Rl[k, i, 1] * arm_c[m, 1] + Rl[k, i, 2] * arm_c[m, 2] + pl[k, i]
+            for i in range(3):
+                ac[m, i] = Rwb[i, 0] * cb[m, 0] + Rwb[i, 1] * cb[m, 1] + Rwb[i, 2] * cb[m, 2] + pwb[i]
+            _pose(m, k, Rwb, Rl, pl, ac, cb, arm_rho[m], dq, arm_lever, Rw, a1, dqs, b1, vel, omega)
+            out_b1[mv, m], out_b2[mv, m] = b1[m], b2[m]
+            for i in range(3):
+                out_v[mv, m, i], out_w[mv, m, i] = vel[m, i], omega[m, i]
+    return out_b1, out_b2, out_v, out_w
