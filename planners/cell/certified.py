@@ -25,7 +25,9 @@ checking for single and multiple articulated robots in complex environments", IE
   table axis). The two sides' sum ``V`` (m per unit ``s``) bounds how fast a pair may approach.
   Near a configuration the kernel also uses a local bound, tighter where the arm is folded: the
   lever arms measured there (in the table frame, the table axis being one more joint), plus
-  the most they can grow (see :mod:`armtable.planners.cell.certified_kernel`);
+  the most they can grow; and a first-order one, the exact velocity of the box relative to the
+  table there plus a bound on its acceleration (:func:`reach_arms`, :func:`taylor_bound`), also
+  along the table-side box's face normals (see :mod:`armtable.planners.cell.certified_kernel`);
 - *advancement*: the ball ``|s' - s| <= r`` around an examined ``s`` is certified when no pair can
   approach by more than ``d - m - tol / 2`` within it (``r = (d - m - tol / 2) / V`` with the
   global bound); intervals not covered yet are bisected around their midpoints (coarse to fine

@@ -6,12 +6,19 @@ certified from its midpoint ``m``, where every box pair gets a lower bound ``d``
 arm box's half diagonal). A pair whose points approach by at most ``D(r)`` metres within
 ``|s - m| <= r`` keeps a clearance of at least ``d - margin - D(r)`` there, so that ball is free
 with clearance above the margin when ``D(r) <= d - margin - tol / 2`` for every pair. ``D`` is
-the smaller of two bounds: ``V r`` with the move's global per-pair speed ``V`` (lever arms valid
-at every configuration, world frame), and ``a1 r + a2 r^2 / 2`` with lever arms measured at
-``m`` (table frame, where the table-side boxes stand still) plus their possible growth.
-Uncovered parts of the interval are queued (breadth first while the queue is short, so that
-colliding moves are found by coarse probes, then depth first). A pair whose bound is at most
-``margin + tol`` ends the move as colliding.
+the least of three bounds: ``V r`` with the move's global per-pair speed ``V`` (lever arms valid
+at every configuration, world frame); ``a1 r + a2 r^2 / 2`` with lever arms measured at ``m``
+(table frame, where the table-side boxes stand still) plus their possible growth; and the
+first-order (Taylor) bound ``b1 r + b2 r^2 / 2``, ``b1`` from the exact velocity and angular
+velocity of the arm box relative to the table at ``m`` (joint motions that cancel count once),
+``b2`` a bound on its points' acceleration over the move. Along a face normal ``u`` of the
+table-side box (fixed in the table frame) the gap along ``u`` closes no faster than
+``|u . v| + rho |u x w|`` (directional bound), which certifies a ball from that gap when the
+tool slides along a face. Uncovered parts of the interval are queued (breadth first while the
+queue is short, so that colliding moves are found by coarse probes, then depth first); each
+part inherits the pair bounds of the evaluation that left it, less the global speed times the
+distance, and a pair that bound covers is neither posed nor measured there. A pair whose bound
+is at most ``margin + tol`` ends the move as colliding.
 
 Link frames follow :func:`armtable.planners.cell.collision_kernel._config_collides` (the same OPW chain, the
 same helpers). Units: metres, radians.
@@ -178,7 +185,7 @@ def _scratch(n_arm, n_tab):
     """Work buffers of one thread: views of one float buffer (one allocation), and two index buffers."""
     n_pairs = n_arm * n_tab
     shapes = (72, 24, 6, 7, 3 * n_tab, 9, 9 * n_arm, 3 * n_arm, 9, 9, n_pairs, n_pairs, QUEUE, QUEUE, n_pairs,
-              3 * n_arm, n_arm, n_arm, QUEUE, QUEUE * n_pairs, 3 * n_arm, 3 * n_arm)  # fmt: skip
+              3 * n_arm, n_arm, n_arm, QUEUE, QUEUE * n_pairs, 3 * n_arm, 3 * n_arm, n_pairs, n_pairs)  # fmt: skip
     total = 0
     for size in shapes:
         total += size
@@ -213,6 +220,8 @@ def _scratch(n_arm, n_tab):
         buf[o[19] : o[20]].reshape((QUEUE, n_pairs)),  # 21 queue: that evaluation's pair bounds
         buf[o[20] : o[21]].reshape((n_arm, 3)),  # 22 arm box centre velocities relative to the table (world axes)
         buf[o[21] : o[22]].reshape((n_arm, 3)),  # 23 arm box angular velocities relative to the table (world axes)
+        buf[o[22] : o[23]],  # 24 pair gaps along a table-side face normal (directional bound; -inf: none)
+        buf[o[23] : o[24]],  # 25 pair closing rates along that normal
     )
 
 
@@ -240,7 +249,7 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
     opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo
     Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv = work[:12]
     pd, order, posed, cb, a1, b1 = work[14], work[15], work[16], work[17], work[18], work[19]
-    vel, omega = work[22], work[23]
+    vel, omega, pg, prate = work[22], work[23], work[24], work[25]
     speed, dq, a2, lever, dqs, b2 = motion
     n_tab = tab_c.shape[0]
     n_arm = link_idx.shape[0]
@@ -258,13 +267,14 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
             pv[p] = v
             e = par_e[p] - v * step
             pe[p] = e
+            pg[p], prate[p] = -np.inf, 0.0
             if e >= max(tol, half_tol + v * cap / fraction):
                 pd[p] = np.inf
             else:
                 pd[p] = -1.0
                 n_open += 1
     if n_open == 0:  # every pair is covered by its inherited bound: no configuration to compute
-        return _ball(cap, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, report)
+        return _ball(cap, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, pg, prate, report)
     for k in range(7):
         q[k] = qa[k] + s * (qb[k] - qa[k])
     _link_frames(q, opw, offsets, Rl, pl, t)
@@ -358,9 +368,11 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
                 2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)),
                 2.0 * c / (b1[m] + np.sqrt(b1[m] * b1[m] + 2.0 * b2[m] * c)),
             )
-            if j_b >= 0 and posed[m] and g_b > half_tol:
+            if j_b >= 0 and posed[m] and g_b > half_tol and fraction == 1.0:
                 # Directional bound: the gap along a face normal u of the table-side box (fixed in
                 # the table frame) closes no faster than |u.v| + rho |u x w| plus b2 r / 2 per unit s.
+                # (Not with fraction < 1: a report's certified clearance is then at least
+                # (1 - fraction) times the largest gap, which the gap along u may be below.)
                 ux, uy, uz = Rt[0, 0, j_b], Rt[0, 1, j_b], Rt[0, 2, j_b]
                 wx, wy, wz = omega[m, 0], omega[m, 1], omega[m, 2]
                 cx, cy, cz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
@@ -368,21 +380,28 @@ def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work, par_s, p
                 rate = (rate + arm_rho[m] * np.sqrt(cx * cx + cy * cy + cz * cz)) * (1.0 + 1e-9)
                 c_b = fraction * (g_b - half_tol)
                 r_pair = max(r_pair, 2.0 * c_b / (rate + np.sqrt(rate * rate + 2.0 * b2[m] * c_b)))
+                pg[p], prate[p] = g_b, rate
             r = min(r, r_pair)
         pe[p] = e
-    return _ball(r, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, report)
+    return _ball(r, n_arm * n_tab, n_tab, pe, pv, a1, a2, b1, b2, pg, prate, report)
 
 
 @njit(cache=True, inline="always")
-def _ball(r, n_pairs, n_tab, pe, pv, a1, a2, b1, b2, report):
-    """``(r, e_min, e_ball)`` of :func:`_evaluate` from the pairs' bounds ``pe`` at ``s`` (inf without ``report``)."""
+def _ball(r, n_pairs, n_tab, pe, pv, a1, a2, b1, b2, pg, prate, report):
+    """``(r, e_min, e_ball)`` of :func:`_evaluate` from the pairs' bounds at ``s`` (inf without ``report``).
+
+    A pair's clearance over the ball is at least its bound ``pe`` less the least approach bound,
+    or its gap ``pg`` along a table-side face normal less the directional one (``prate``).
+    """
     e_min = np.inf
     e_ball = np.inf
     if report:
         for p in range(n_pairs):
             m = p // n_tab
             e_min = min(e_min, pe[p])
-            e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r, (b1[m] + 0.5 * b2[m] * r) * r))
+            ball = pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r, (b1[m] + 0.5 * b2[m] * r) * r)
+            ball = max(ball, pg[p] - (prate[p] + 0.5 * b2[m] * r) * r)
+            e_ball = min(e_ball, ball)
     return r, e_min, e_ball
 
 
