@@ -376,7 +376,9 @@ def bench_moves(args: argparse.Namespace, report: Callable[..., None]) -> dict[s
         certified = functools.partial(certified_moves_collide, cell, boxes=boxes)
         for check in (sampled, certified):
             check(*batches[0])
-        t_s, t_c = best_time(sampled, batches, args.repeats), best_time(certified, batches, args.repeats)
+        # Interleaved passes, the best of each: a shared machine's load then weighs on both alike.
+        passes = [(best_time(sampled, batches, 1), best_time(certified, batches, 1)) for _ in range(args.repeats)]
+        t_s, t_c = min(p[0] for p in passes), min(p[1] for p in passes)
         report(f"moves {label} ({n})", n / t_c, n / t_s, "1-degree sampler, moves/s")
         out[key] = {"moves": n, "batches": len(batches), "sampled_moves_per_s": n / t_s,
                     "certified_moves_per_s": n / t_c, "ratio": t_s / t_c}  # fmt: skip
