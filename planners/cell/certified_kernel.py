@@ -455,7 +455,7 @@ def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, dqs, b1, vel, omega
     b1[m] = (np.sqrt(tx * tx + ty * ty + tz * tz) + np.sqrt(ox * ox + oy * oy + oz * oz) * rho) * (1.0 + 1e-9)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _motion(qa, qb, arm_lever, tab_lever, arm_reach, speed, dq, a2, dqs, b2):
     """Per-move motion bounds: pair speeds ``speed`` (Ba, Bt), ``|dq|`` (7,), growth ``a2`` (Ba,),
     the signed joint steps ``dqs`` (7,) and acceleration bounds ``b2`` (Ba,).
@@ -504,7 +504,7 @@ def _motion(qa, qb, arm_lever, tab_lever, arm_reach, speed, dq, a2, dqs, b2):
             speed[m, n] = arm + table + 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _certify(qa, qb, geo, motion, tol, fraction, report, work):
     """Certified verdict of one move: ``(free, e_min, e_cert, evaluations)``.
 
