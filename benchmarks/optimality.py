@@ -136,7 +136,7 @@ def complete(runs: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 def write_tables(runs: dict[str, dict[str, Any]], folder: Path) -> None:
-    """``table.md`` (per method: objects, mean / max gap, how many optimal), ``runs.csv``, ``optimality.json``."""
+    """``table.md`` (per method: objects, gaps, how many optimal, mean calc), ``runs.csv``, ``optimality.json``."""
     per = gaps(runs)
     proven = list(complete(runs).values())
     lines = [
@@ -144,8 +144,8 @@ def write_tables(runs: dict[str, dict[str, Any]], folder: Path) -> None:
         f"(N = {min((r['n_goals'] for r in proven), default=0)}..{max((r['n_goals'] for r in proven), default=0)}); "
         "produced by `python benchmarks/optimality.py`.",
         "",
-        "| method | objects | mean gap | max gap | optimal | below exact |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
+        "| method | objects | mean gap | max gap | optimal | below exact | mean calc (s) |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     summary = {}
     for m in METHODS:
@@ -162,7 +162,9 @@ def write_tables(runs: dict[str, dict[str, Any]], folder: Path) -> None:
         mean = f"{100 * s['mean_gap']:.2f} %" if s["mean_gap"] is not None else "-"
         worst = f"{100 * s['max_gap']:.2f} %" if s["max_gap"] is not None else "-"
         extra = f" ({s['infeasible']} infeasible)" if s["infeasible"] else ""
-        lines.append(f"| {m} | {s['objects']}{extra} | {mean} | {worst} | {s['optimal']} | {s['below_exact']} |")
+        calc = np.mean([r[m]["calc_s"] for r in proven if "calc_s" in r.get(m, {})] or [np.nan])
+        lines.append(f"| {m} | {s['objects']}{extra} | {mean} | {worst} | {s['optimal']} | {s['below_exact']} | "
+                     f"{calc:.1f} |")  # fmt: skip
     times = {n: [r["exact"]["calc_s"] for r in proven if r["n_goals"] == n] for n in range(6, 13)}
     lines += ["", "Exact's calc time (s, candidates included) by N: " + ", ".join(
         f"N = {n}: {np.mean(t):.0f} (max {np.max(t):.0f}, {len(t)} objects)" for n, t in times.items() if t) + "."]
