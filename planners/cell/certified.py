@@ -25,9 +25,7 @@ checking for single and multiple articulated robots in complex environments", IE
   table axis). The two sides' sum ``V`` (m per unit ``s``) bounds how fast a pair may approach.
   Near a configuration the kernel also uses a local bound, tighter where the arm is folded: the
   lever arms measured there (in the table frame, the table axis being one more joint), plus
-  the most they can grow; and a first-order one, the exact velocity of the box relative to the
-  table there plus a bound on its acceleration (:func:`reach_arms`, :func:`taylor_bound`), also
-  along the table-side box's face normals (see :mod:`armtable.planners.cell.certified_kernel`);
+  the most they can grow (see :mod:`armtable.planners.cell.certified_kernel`);
 - *advancement*: the ball ``|s' - s| <= r`` around an examined ``s`` is certified when no pair can
   approach by more than ``d - m - tol / 2`` within it (``r = (d - m - tol / 2) / V`` with the
   global bound); intervals not covered yet are bisected around their midpoints (coarse to fine
@@ -56,14 +54,11 @@ __all__ = [
     "CERTIFIED_TOL",
     "TOOL_LINKS",
     "MoveClearance",
-    "TaylorBound",
     "box_distance_bound",
     "certified_moves_collide",
     "lever_arms",
     "motion_bound",
     "move_clearance",
-    "reach_arms",
-    "taylor_bound",
 ]
 
 #: Tolerance (m) of the certified check: a pair within ``margin + tol`` of contact (by the distance
@@ -146,43 +141,6 @@ def _arm_box_levers(link: int, corners: np.ndarray, offsets: np.ndarray) -> np.n
     return lever
 
 
-def _arm_box_reach(link: int, corners: np.ndarray, offsets: np.ndarray, base_xy: float) -> np.ndarray:
-    """``(7,)`` (m): column 0 the box's distance from the table axis, column i its distance from joint i's origin.
-
-    Bounds valid at every configuration (triangle inequality along the chain of link offsets);
-    ``base_xy``: horizontal distance of the arm's base from the table axis.
-    """
-    if link == 7:  # tcp: rigid on the flange
-        link, corners = 6, corners + offsets[6]
-    out = np.zeros(7)
-    reach = np.linalg.norm(corners, axis=1).max()  # from the link's origin, any configuration
-    chain = np.linalg.norm(offsets[1:link], axis=1)  # |origin of link j+1 - origin of link j|, j = 1..link-1
-    for i in range(1, link + 1):
-        out[i] = chain[i - 1 :].sum() + reach
-    out[0] = base_xy + (out[1] if link >= 1 else reach)
-    return out
-
-
-def reach_arms(cell: Cell, boxes: CellBoxes | None = None) -> np.ndarray:
-    """Distances that bound how fast each arm box's velocity can change, valid at every configuration.
-
-    Returns ``(Ba, 7)`` (m): ``[b, 0]`` no point of arm box ``b`` is further from the table axis
-    than this; ``[b, i]`` (i = 1..6) none is further from the origin of joint i (the origin of
-    link_i, a point on its axis). With the lever arms (:func:`lever_arms`) they bound the
-    second derivative of a point's path in the table frame (see
-    :mod:`armtable.planners.cell.certified_kernel`, ``_motion``).
-    """
-    boxes = boxes or CellBoxes.of(cell)
-    offsets = _link_offsets(cell)
-    base_xy = float(np.hypot(*boxes.world_from_base[:2, 3]))
-    return np.array(
-        [
-            _arm_box_reach(int(k), boxes.arm_local[b, :3, 3] + _SIGNS * boxes.arm_half[b], offsets, base_xy)
-            for b, k in enumerate(boxes.arm_link_index)
-        ]
-    ).reshape(-1, 7)
-
-
 def lever_arms(cell: Cell, boxes: CellBoxes | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per-joint lever arms of every box, valid at every configuration.
 
@@ -220,38 +178,6 @@ def motion_bound(
     arm, table = lever_arms(cell, boxes)
     dq = np.abs(np.atleast_2d(np.asarray(q_b, dtype=float)) - np.atleast_2d(np.asarray(q_a, dtype=float)))
     return dq @ arm.T, dq @ table.T
-
-
-class TaylorBound(NamedTuple):
-    """The kernel's first-order (Taylor) motion bound at one configuration of each move (:func:`taylor_bound`).
-
-    Within ``|s' - s| <= r`` no point of arm box ``b`` moves, relative to the table, further than
-    ``speed[m, b] * r + accel[m, b] * r**2 / 2``; along a fixed unit direction ``u`` of the table
-    frame its points' projections move by at most ``(|u . velocity| + rho |u x omega|) r +
-    accel r**2 / 2`` (``rho``: the box's half diagonal).
-
-    speed : (M, Ba) m per unit s, ``|velocity| + |omega| rho``.
-    accel : (M, Ba) m per unit s^2, a bound on the acceleration of the box's points, valid over the move.
-    velocity : (M, Ba, 3) m per unit s, of the box's centre relative to the table (world axes).
-    omega : (M, Ba, 3) rad per unit s, the box's angular velocity relative to the table (world axes).
-    """
-
-    speed: np.ndarray
-    accel: np.ndarray
-    velocity: np.ndarray
-    omega: np.ndarray
-
-
-def taylor_bound(
-    cell: Cell, q_a: ArrayLike, q_b: ArrayLike, s: ArrayLike, boxes: CellBoxes | None = None
-) -> TaylorBound:
-    """The first-order bound the kernel uses at ``q(s[m])`` of the moves ``q_a -> q_b`` ``(M, 7)``; ``s`` ``(M,)``."""
-    from armtable.planners.cell.certified_kernel import taylor_bounds_kernel
-
-    q_a, q_b = _as_moves(q_a), _as_moves(q_b)
-    s = np.ascontiguousarray(np.broadcast_to(np.asarray(s, dtype=float), (len(q_a),)))
-    arm, table, reach, geo = _prepared(cell, boxes, 0.0)
-    return TaylorBound(*taylor_bounds_kernel(q_a, q_b, s, arm, table, reach, geo))
 
 
 def _geometry(cell: Cell, boxes: CellBoxes, margin: float) -> tuple:
@@ -309,11 +235,11 @@ def _run(
     q_a, q_b = _as_moves(q_a), _as_moves(q_b)
     if q_a.shape != q_b.shape or q_a.shape[-1] != 7:
         raise ValueError(f"expected two (M, 7) arrays, got {q_a.shape} and {q_b.shape}")
-    arm, table, reach, geo = _prepared(cell, boxes, float(margin))
+    arm, table, geo = _prepared(cell, boxes, float(margin))
     serial, threaded, threads = _KERNELS or _load_kernels()
     if len(q_a) < SERIAL_BELOW or threads() == 1:
-        return serial(q_a, q_b, arm, table, reach, geo, float(tol), float(fraction), report, 1)
-    return threaded(q_a, q_b, arm, table, reach, geo, float(tol), float(fraction), report, 64)
+        return serial(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 1)
+    return threaded(q_a, q_b, arm, table, geo, float(tol), float(fraction), report, 64)
 
 
 #: ``(serial kernel, threaded kernel, numba.get_num_threads)`` once loaded (numba is imported on first use).
@@ -337,8 +263,8 @@ def _load_kernels() -> tuple:
 _PREPARED: dict[tuple[int, int, float], tuple] = {}
 
 
-def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple]:
-    """``(arm levers, table levers, arm reach, geometry)`` for the kernel, once per cell, boxes and margin."""
+def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.ndarray, np.ndarray, tuple]:
+    """``(arm levers, table levers, geometry)`` for the kernel, computed once per cell, boxes and margin."""
     key = (id(cell), id(boxes), margin)
     entry = _PREPARED.get(key)
     if entry is None:
@@ -346,7 +272,7 @@ def _prepared(cell: Cell, boxes: CellBoxes | None, margin: float) -> tuple[np.nd
             _PREPARED.clear()
         own = boxes or CellBoxes.of(cell)
         arm, table = lever_arms(cell, own)
-        entry = _PREPARED[key] = (cell, boxes, arm, table, reach_arms(cell, own), _geometry(cell, own, margin))
+        entry = _PREPARED[key] = (cell, boxes, arm, table, _geometry(cell, own, margin))
     return entry[2:]
 
 

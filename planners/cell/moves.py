@@ -22,7 +22,7 @@ __all__ = ["COLLISION_MODES", "MAX_MARGIN", "VERDICT_VERSION", "check_collision_
 
 #: The version of the move verdicts: bump it whenever a kernel change may turn a verdict
 #: (persisted verdict caches, :mod:`armtable.planners.search.verdicts`, key on it).
-VERDICT_VERSION = "certified-2/sampled-1"
+VERDICT_VERSION = "certified-1/sampled-1"
 
 #: The definitions of a collision-free move, the default first.
 COLLISION_MODES: tuple[str, ...] = ("certified", "sampled")

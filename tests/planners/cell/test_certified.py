@@ -23,7 +23,6 @@ from armtable.planners.cell.certified import (
     lever_arms,
     motion_bound,
     move_clearance,
-    taylor_bound,
 )
 from armtable.planners.cell.collision import Boxes, CellBoxes, moves_collide, sample_moves
 from armtable.planners.cell.model import ARM_LINKS, Cell
@@ -158,60 +157,6 @@ def test_lever_arms_bound_box_motion(cell, rng):
     # Not vacuous: single-joint moves of the joint next to a box come close to the bound.
     assert np.max(arm_moved / np.maximum(arm_bound, 1e-12)) > 0.8
     assert np.max(tab_moved / np.maximum(tab_bound, 1e-12)) > 0.8
-
-
-def _table_frame_corners(cell: Cell, boxes: CellBoxes, q: np.ndarray) -> tuple[np.ndarray, Boxes, Boxes]:
-    """Arm box corners ``(..., Ba, 8, 3)`` in the table frame at configurations ``q`` ``(..., 7)``, and the boxes."""
-    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
-    arm, tab = boxes.arm_world(cell, q[..., 1:]), boxes.table_world(q[..., 0])
-    world = arm.center[..., None, :] + np.einsum("...ij,...kj->...ki", arm.rotation, signs * arm.half[..., None, :])
-    c, s = np.cos(q[..., 0])[..., None, None], np.sin(q[..., 0])[..., None, None]
-    x, y = world[..., 0], world[..., 1]
-    return np.stack([c * x + s * y, -s * x + c * y, world[..., 2]], axis=-1), arm, tab
-
-
-def test_taylor_bound_bounds_box_motion(cell, rng):
-    """Within |s' - s| <= r no corner moves (in the table frame) further than speed r + accel r^2 / 2,
-    and along each face normal u of a table-side box no further than (|u.v| + rho |u x w|) r + accel r^2 / 2."""
-    boxes = CellBoxes.of(cell)
-    n = 300
-    qa = rng.uniform(cell.lower, cell.upper, size=(n, 7))
-    dq = rng.normal(0.0, 1.0, size=(n, 7)) * rng.uniform(0.01, 1.5, size=(n, 1))
-    single = rng.random(n) < 0.3  # one joint at a time
-    dq[single] *= np.eye(7)[rng.integers(0, 7, size=single.sum())]
-    qb = qa + dq
-    s0 = rng.uniform(0.0, 1.0, n)
-    bound = taylor_bound(cell, qa, qb, s0, boxes)
-    assert np.all(np.isfinite(bound.speed)) and np.all(bound.accel >= 0)
-    offsets = np.linspace(-1.0, 1.0, 81)[None, :] * rng.uniform(0.001, 0.6, (n, 1))  # s' - s, (n, S)
-    q = qa[:, None] + (s0[:, None] + offsets)[..., None] * dq[:, None]  # (n, S, 7)
-    corners, _, _ = _table_frame_corners(cell, boxes, q)
-    here, _, _ = _table_frame_corners(cell, boxes, qa + s0[:, None] * dq)
-    r = np.abs(offsets)[..., None]  # (n, S, 1)
-    moved = np.linalg.norm(corners - here[:, None], axis=-1).max(axis=-1)  # (n, S, Ba)
-    allowed = bound.speed[:, None] * r + 0.5 * bound.accel[:, None] * r**2
-    assert np.all(moved <= allowed * (1 + 1e-9) + 1e-12), np.max(moved - allowed)
-    # Not vacuous: on short steps the first-order term is nearly all of the motion.
-    short = (r > 0) & (r < 0.01) & (allowed > 1e-9)
-    assert np.max(moved[short] / allowed[short]) > 0.8
-    # Directional: table-side face normals are fixed in the table frame (columns of the table's rotation
-    # at angle 0 there); the projections of the corners on u move by at most the directional rate.
-    rho = np.linalg.norm(boxes.arm_half, axis=1)
-    for j in range(3):
-        u = np.eye(3)[j]
-        # velocity and omega are in world axes: turn them into the table frame at q(s0).
-        c, s = np.cos(qa[:, 0] + s0 * dq[:, 0]), np.sin(qa[:, 0] + s0 * dq[:, 0])
-        zero, one = np.zeros(n), np.ones(n)
-        rows = [np.stack([c, s, zero], -1), np.stack([-s, c, zero], -1), np.stack([zero, zero, one], -1)]
-        to_table = np.stack(rows, 1)
-        v = np.einsum("nij,nbj->nbi", to_table, bound.velocity)
-        w = np.einsum("nij,nbj->nbi", to_table, bound.omega)
-        rate = np.abs(v @ u) + rho * np.linalg.norm(np.cross(u, w), axis=-1)  # (n, Ba)
-        shift = np.abs((corners - here[:, None]) @ u).max(axis=-1)  # (n, S, Ba)
-        allowed_u = rate[:, None] * r + 0.5 * bound.accel[:, None] * r**2
-        assert np.all(shift <= allowed_u * (1 + 1e-9) + 1e-12), np.max(shift - allowed_u)
-        tight = short & (allowed_u > 1e-9)
-        assert np.max(shift[tight] / allowed_u[tight]) > 0.5  # not vacuous either
 
 
 def test_lever_arms_shape_and_sign(cell):
