@@ -29,7 +29,7 @@ def test_builtin_suites_load():
     # Held out: no instance seed is a training pool seed (agents/checkpoints/README.md).
     assert not {i.seed for i in learning.instances} & {7000, 7001, 7100, 7101}
     beyond = load_suite("beyond")
-    assert {m.method for m in beyond.methods} == {"dm", "rs_dm1", "joint", "robotsp", "gtsp"}
+    assert {m.method for m in beyond.methods} == {"dm", "rs_dm1", "joint", "robotsp", "gtsp", "gtsp_lkh"}
 
 
 def test_a_user_suite_with_every_kind_of_entry(tmp_path, obj1):
