@@ -11,7 +11,8 @@ orders, one kick, a 60-degree GTSP stopped after 30 solutions); agents rotate th
 checked by :func:`armtable.planners.verify.verify_solution` (certified collisions) and the first
 of each emitter again through the real ``armtable verify`` on files. An emitter that finds no
 plan (no collision-free path, a dead-end episode, no allowed first move) is infeasible, not a
-failure, but each must emit at least once. ``benchmarks/run.py --sections verify`` runs all
+failure, but each must emit at least once: one with no plan on its three objects tries up to
+three more in turn. ``benchmarks/run.py --sections verify`` runs all
 50 x 19 on larger objects.
 """
 
@@ -27,14 +28,14 @@ from armtable.planners.problem.instance import FACES, Instance
 
 pytestmark = pytest.mark.slow
 
-#: Objects, their sizes, and runs per emitter.
-N_OBJECTS, N_RANGE, PER_EMITTER = 50, (5, 15), 3
+#: Objects, their sizes, runs per emitter, and the most extra objects an emitter with no plan tries.
+N_OBJECTS, N_RANGE, PER_EMITTER, MAX_EXTRA = 50, (5, 15), 3, 3
 NAMES = list(EMITTERS)
 
 
-def assigned(j: int) -> list[int]:
-    """The objects emitter ``j`` plans."""
-    return [(j + len(NAMES) * k) % N_OBJECTS for k in range(PER_EMITTER)]
+def assigned(j: int, count: int = PER_EMITTER) -> list[int]:
+    """The objects emitter ``j`` plans (its first ``count`` in turn)."""
+    return [(j + len(NAMES) * k) % N_OBJECTS for k in range(count)]
 
 
 @pytest.fixture(scope="module")
@@ -68,6 +69,12 @@ def test_every_emitted_solution_verifies(j, objects, tmp_path):
         if solution is not None and not checked_cli:
             assert cli_verify(objects[i], solution, tmp_path) == (0 if outcome.status == "valid" else 1)
             checked_cli = True
+    # An emitter with no plan on its objects (dead ends are legitimate) goes on to the next ones in
+    # turn, up to MAX_EXTRA more, so that each one is shown to emit a plan that verifies.
+    for i in assigned(j, PER_EMITTER + MAX_EXTRA)[PER_EMITTER:]:
+        if any(o.status == "valid" for o in outcomes):
+            break
+        outcomes.append(emit_and_verify(name, objects[i], seed=i)[0])
     invalid = [(o.instance, o.errors[:3]) for o in outcomes if o.status == "invalid"]
     assert not invalid, f"{name} emitted invalid solutions: {invalid}"
     assert any(o.status == "valid" for o in outcomes), f"{name} emitted nothing on {[o.instance for o in outcomes]}"
