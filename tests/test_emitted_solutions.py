@@ -3,9 +3,9 @@
 Sizing (CI runs slow tests on 2 cores; this module takes about 2 minutes there, budget 4): the
 50 mixed random objects of :func:`emitted.mixed_objects` with N = 5..15 (faces, spin and free
 spin mixed; free-spin objects dominate the time, DM on a 20-goal one takes half a minute), and
-the 19 emitters of :data:`emitted.EMITTERS` rotated over them: emitter ``j`` plans objects
-``(j + 19 k) mod 50`` for ``k = 0, 1, 2``, so every emitter sees 3 objects and every object is
-planned at least once (57 runs). The methods are capped (:data:`emitted.METHOD_CAPS`: two
+the 20 emitters of :data:`emitted.EMITTERS` rotated over them: emitter ``j`` plans objects
+``(j + 20 k) mod 50`` for ``k = 0, 1, 2``, so every emitter sees 3 objects and every object is
+planned at least once (60 runs). The methods are capped (:data:`emitted.METHOD_CAPS`: two
 orders, one kick, a 60-degree GTSP stopped after 30 solutions); agents rotate their placement
 (GM, DM, RS_DM1) and decoding (greedy, sampled) with the object. Every emitted solution is
 checked by :func:`armtable.planners.verify.verify_solution` (certified collisions) and the first
@@ -13,7 +13,7 @@ of each emitter again through the real ``armtable verify`` on files. An emitter 
 plan (no collision-free path, a dead-end episode, no allowed first move) is infeasible, not a
 failure, but each must emit at least once: one with no plan on its three objects tries up to
 three more in turn. ``benchmarks/run.py --sections verify`` runs all
-50 x 19 on larger objects.
+50 x 20 on larger objects.
 """
 
 from __future__ import annotations
