@@ -227,8 +227,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_bound(args: argparse.Namespace) -> int:
-    from armtable.planners.bound import instance_bound
+def _collision_margin(args: argparse.Namespace) -> float:
+    """``--margin`` (m, 0 when absent), checked against ``--collision``: an InputError naming ``--margin``."""
     from armtable.planners.cell.moves import check_collision_mode
 
     margin = 0.0 if args.margin is None else args.margin
@@ -236,6 +236,13 @@ def _cmd_bound(args: argparse.Namespace) -> int:
         check_collision_mode(args.collision, margin)
     except ValueError as exc:
         raise InputError("<command line>", "--margin", str(exc)) from None
+    return margin
+
+
+def _cmd_bound(args: argparse.Namespace) -> int:
+    from armtable.planners.bound import instance_bound
+
+    margin = _collision_margin(args)
     if args.out:
         check_output_file(args.out, "--out")
     instance = resolve_instance(args.instance)
@@ -259,15 +266,10 @@ def _cmd_bound(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from armtable.planners.cell.moves import check_collision_mode
     from armtable.planners.fileio import read_json
     from armtable.planners.verify import solution_time_model, verify_solution
 
-    margin = 0.0 if args.margin is None else args.margin
-    try:
-        check_collision_mode(args.collision, margin)
-    except ValueError as exc:
-        raise InputError("<command line>", "--margin", str(exc)) from None
+    margin = _collision_margin(args)
     instance = resolve_instance(args.instance)
     solution = read_json(args.solution)
     verdict = verify_solution(instance, solution, check_collisions=not args.no_collision,

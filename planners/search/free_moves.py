@@ -155,8 +155,9 @@ class FreeMoveMatrix:
         if not todo:
             return 0
         direct, legs = [], set()
+        detour = self._detour()
         for i, j in todo:
-            if self._detour()[i, j] < self.direct[i, j]:
+            if detour[i, j] < self.direct[i, j]:
                 legs.update(k for k in (i, j) if not self.via_settled[k])
             else:
                 direct.append((i, j))
