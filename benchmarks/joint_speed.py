@@ -2,14 +2,22 @@
 
     python benchmarks/joint_speed.py --baseline-rev REV [--objects obj1 ...] [--limits 20 60]
                                      [--baseline-limit 60] [--out benchmarks/results/joint_speed.json]
-                                     [--markdown docs/results/beyond/joint_speed.md]
+                                     [--markdown docs/results/beyond/joint_speed.md] [--kicks K]
+                                     [--new '{"kick": "mixed"}' ...]
 
 The baseline is the code of git revision ``REV`` (exported with ``git archive`` to a temporary
 folder, laid out as the installed ``armtable`` namespace), this checkout the new one. Every run is
 one subprocess, one after the other (never two at once): a warm-up solve first (numba compiles
 into each tree's own cache), then ``joint`` with its time limit on the object. Issue 17's targets:
 the baseline's ``--baseline-limit`` T reached by the new code within the smallest limit, and at
-the equal limit at least 2 % below it.
+the equal limit at least 2 % below it. ``--new`` runs the new code once per JSON object of
+``JointOptions`` fields given (``{}``: its defaults), each at every limit, so that an option can
+be measured against the baseline and the defaults in the same run.
+
+``--kicks K`` adds a second, deterministic comparison first: each revision runs ``joint`` for exactly
+``K`` kicks (no time limit) on every object. Where the two give the same T they did the same work
+(same orders, same DM values), so the ratio of their calc times is the speed-up per unit of search,
+free of the timing noise that a time-limited run turns into different trajectories.
 """
 
 from __future__ import annotations
@@ -39,7 +47,9 @@ from armtable.planners.methods.joint import JointOptimizer, JointOptions
 from armtable.planners.problem.generator import paper_instance, random_instance
 JointOptimizer(random_instance(6, np.random.default_rng(1)), JointOptions(time_limit=5, max_kicks=2)).solve()
 inst = paper_instance(sys.argv[1])
-sol = JointOptimizer(inst, JointOptions(time_limit=float(sys.argv[2]))).solve()
+kicks = None if sys.argv[3] == "none" else int(sys.argv[3])
+fields = json.loads(sys.argv[4])
+sol = JointOptimizer(inst, JointOptions(time_limit=float(sys.argv[2]), max_kicks=kicks, **fields)).solve()
 print(json.dumps({"T": sol.working_time, "calc_s": sol.calc_time, "kicks": sol.stats.get("kicks"),
                   "improvements": sol.stats.get("improvements")}))
 """
@@ -62,8 +72,14 @@ def export_revision(rev: str, folder: Path) -> Path:
     return site
 
 
-def run_joint(obj: str, limit: float, site: Path | None) -> dict[str, Any]:
-    """One joint run in a fresh process (``site``: the baseline's import root, None: this checkout)."""
+def run_joint(
+    obj: str, limit: float, site: Path | None, max_kicks: int | None = None, fields: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """One joint run in a fresh process (``site``: the baseline's import root, None: this checkout).
+
+    ``max_kicks``: stop after that many kicks (with a ``limit`` that is not reached, a deterministic run);
+    ``fields``: ``JointOptions`` fields other than the defaults.
+    """
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     if site is not None:
         env["PYTHONPATH"] = str(site)
@@ -74,8 +90,9 @@ def run_joint(obj: str, limit: float, site: Path | None) -> dict[str, Any]:
     expected = str(site) if site is not None else str(ROOT)
     if not where.stdout.strip().startswith(expected):
         raise RuntimeError(f"the run would import {where.stdout.strip()}, not the code under {expected}")
-    done = subprocess.run([sys.executable, "-c", _RUN, obj, str(limit)], env=env, cwd=cwd, capture_output=True,
-                          text=True, check=True)  # fmt: skip
+    argv = [sys.executable, "-c", _RUN, obj, str(limit), "none" if max_kicks is None else str(max_kicks),
+            json.dumps(fields or {})]  # fmt: skip
+    done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True, check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -84,17 +101,31 @@ def markdown(report: dict[str, Any]) -> str:
     limits = report["limits"]
     base = report["baseline_limit"]
     lines = [f"`joint` against revision `{report['baseline_rev']}` (one process per run, one after the other); "
-             "produced by `python benchmarks/joint_speed.py`.", "",
-             f"| object | baseline {base:g} s | " + " | ".join(f"new {t:g} s" for t in limits)
-             + f" | new {min(limits):g} s reaches baseline {base:g} s | new {base:g} s vs baseline |",
-             "| --- | ---: | " + " | ".join("---:" for _ in limits) + " | ---: | ---: |"]  # fmt: skip
-    for row in report["rows"]:
-        b = row["baseline"]["T"]
-        new = [row["new"][str(t)]["T"] for t in limits]
-        equal = row["new"].get(str(base))
-        lines.append(f"| {row['object']} | {b:.4f} | " + " | ".join(f"{t:.4f}" for t in new)
-                     + f" | {'yes' if new[0] <= b + 1e-9 else 'no'} | "
-                     + (f"{100 * (equal['T'] / b - 1):+.1f} %" if equal else "-") + " |")  # fmt: skip
+             "produced by `python benchmarks/joint_speed.py`.", ""]  # fmt: skip
+    for label in report["variants"] if limits else []:
+        lines += [f"New code, options {label}:", "",
+                  f"| object | baseline {base:g} s | " + " | ".join(f"new {t:g} s" for t in limits)
+                  + f" | new {min(limits):g} s reaches baseline {base:g} s | new {base:g} s vs baseline |",
+                  "| --- | ---: | " + " | ".join("---:" for _ in limits) + " | ---: | ---: |"]  # fmt: skip
+        for row in report["rows"]:
+            b = row["baseline"]["T"]
+            runs = row["new"][label]
+            new = [runs[str(t)]["T"] for t in limits]
+            equal = runs.get(str(base))
+            lines.append(f"| {row['object']} | {b:.4f} | " + " | ".join(f"{t:.4f}" for t in new)
+                         + f" | {'yes' if new[0] <= b + 1e-9 else 'no'} | "
+                         + (f"{100 * (equal['T'] / b - 1):+.1f} %" if equal else "-") + " |")  # fmt: skip
+        lines.append("")
+    fixed = report.get("fixed_kicks")
+    if fixed:
+        lines += ["", f"The same work, {fixed['kicks']} kicks each (no time limit): calc time (s) of each revision.",
+                  "",
+                  "| object | T baseline | T new | same T | baseline s | new s | speed-up |",
+                  "| --- | ---: | ---: | :---: | ---: | ---: | ---: |"]  # fmt: skip
+        for row in fixed["rows"]:
+            b, n = row["baseline"], row["new"]
+            lines.append(f"| {row['object']} | {b['T']:.4f} | {n['T']:.4f} | {'yes' if b['T'] == n['T'] else 'no'} | "
+                         f"{b['calc_s']:.1f} | {n['calc_s']:.1f} | {b['calc_s'] / n['calc_s']:.2f}x |")  # fmt: skip
     return "\n".join(lines) + "\n"
 
 
@@ -102,32 +133,51 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--baseline-rev", required=True)
     parser.add_argument("--objects", nargs="+", default=[f"obj{k}" for k in range(1, 7)])
-    parser.add_argument("--limits", nargs="+", type=float, default=[20.0, 60.0])
+    parser.add_argument("--limits", nargs="*", type=float, default=[20.0, 60.0], help="none: --kicks only")
     parser.add_argument("--baseline-limit", type=float, default=60.0)
     parser.add_argument("--out", default="benchmarks/results/joint_speed.json")
     parser.add_argument("--markdown", default=None)
+    parser.add_argument("--kicks", type=int, default=None, help="also compare both at exactly this many kicks")
+    parser.add_argument("--new", nargs="+", default=["{}"], help="JointOptions fields (JSON) of each new-code variant")
     args = parser.parse_args()
+    variants = {label: json.loads(label) for label in args.new}
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.baseline_rev], capture_output=True,
                          text=True, check=True).stdout.strip()  # fmt: skip
     report: dict[str, Any] = {"baseline_rev": rev, "baseline_limit": args.baseline_limit, "limits": args.limits,
-                              "rows": []}  # fmt: skip
+                              "variants": list(variants), "rows": []}  # fmt: skip
     with tempfile.TemporaryDirectory() as tmp:
         site = export_revision(rev, Path(tmp))
         try:
-            for obj in args.objects:
+            if args.kicks is not None:
+                fixed: dict[str, Any] = {"kicks": args.kicks, "rows": []}
+                report["fixed_kicks"] = fixed
+                for obj in args.objects:
+                    pair = {"object": obj, "baseline": run_joint(obj, 1e5, site, args.kicks),
+                            "new": run_joint(obj, 1e5, None, args.kicks)}  # fmt: skip
+                    fixed["rows"].append(pair)
+                    b, n = pair["baseline"], pair["new"]
+                    print(f"{obj}: {args.kicks} kicks: baseline {b['calc_s']:.1f} s (T = {b['T']:.4f}), "
+                          f"new {n['calc_s']:.1f} s (T = {n['T']:.4f})", file=sys.stderr, flush=True)  # fmt: skip
+                    write_json(Path(args.out), report)
+            for obj in args.objects if args.limits else []:
                 row: dict[str, Any] = {"object": obj, "baseline": run_joint(obj, args.baseline_limit, site), "new": {}}
                 print(f"{obj}: baseline {args.baseline_limit:g} s T = {row['baseline']['T']:.4f}", file=sys.stderr)
-                for limit in args.limits:
-                    row["new"][str(limit)] = run_joint(obj, limit, None)
-                    print(f"{obj}: new {limit:g} s T = {row['new'][str(limit)]['T']:.4f}", file=sys.stderr, flush=True)
+                for label, fields in variants.items():
+                    runs = row["new"][label] = {}
+                    for limit in args.limits:
+                        runs[str(limit)] = run_joint(obj, limit, None, fields=fields)
+                        print(f"{obj}: new {label} {limit:g} s T = {runs[str(limit)]['T']:.4f}", file=sys.stderr,
+                              flush=True)  # fmt: skip
                 report["rows"].append(row)
                 write_json(Path(args.out), report)  # after every object
         except KeyboardInterrupt:
             print("interrupted: keeping the objects done", file=sys.stderr)
-    gains = [r["new"][str(args.baseline_limit)]["T"] / r["baseline"]["T"] - 1 for r in report["rows"]
-             if str(args.baseline_limit) in r["new"]]  # fmt: skip
-    if gains:
-        print(f"new at {args.baseline_limit:g} s vs baseline: mean {100 * np.mean(gains):+.2f} %", file=sys.stderr)
+    for label in variants:
+        gains = [r["new"][label][str(args.baseline_limit)]["T"] / r["baseline"]["T"] - 1 for r in report["rows"]
+                 if str(args.baseline_limit) in r["new"].get(label, {})]  # fmt: skip
+        if gains:
+            print(f"new {label} at {args.baseline_limit:g} s vs baseline: mean {100 * np.mean(gains):+.2f} %",
+                  file=sys.stderr)  # fmt: skip
     if args.markdown:
         write_atomic(Path(args.markdown), markdown(report))
     return 0

@@ -169,7 +169,7 @@ class ExactSolver:
         for a in range(n):
             for b in range(a + 1, n):
                 cost = g_.cost_matrix(a, b)
-                block = np.where(g_.state(a, b) == 2, np.inf, cost)
+                block = g_.weight_matrix(a, b)
                 weights[off[a] : off[a + 1], off[b] : off[b + 1]] = block
                 weights[off[b] : off[b + 1], off[a] : off[a + 1]] = block.T
                 reach[off[a] : off[a + 1], b] = cost.min(axis=1)

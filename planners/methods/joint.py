@@ -27,7 +27,12 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    survivors.
 4. **Kicks.** A double bridge (three random cuts, the segments swapped) of the incumbent, placed
    by DM and taken to a local optimum; kept if it beats the incumbent. Until the time limit or
-   ``max_kicks``; Ctrl-C keeps the incumbent. The time limit or Ctrl-C inside a local search
+   ``max_kicks``; Ctrl-C keeps the incumbent. ``kick="global"`` (the default) cuts anywhere in
+   the order; ``kick="mixed"`` makes every other kick, at random, a *local* double bridge, its
+   three cuts within ``kick_span`` consecutive positions (the segment double bridge of chained
+   Lin-Kernighan, Applegate, Cook and Rohe 2003): short segments swapped between neighbours,
+   which DM and the configuration tours take to a nearby local optimum in about half the time
+   of a global kick (``benchmarks/joint_speed.py``). The time limit or Ctrl-C inside a local search
    keeps the best order that search had reached.
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
@@ -67,10 +72,13 @@ from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_s
 from armtable.planners.search.matrix import goal_distance_matrix
 from armtable.planners.solution import Solution, SolveStats
 
-__all__ = ["START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "configuration_tour", "double_bridge"]
+__all__ = ["KICKS", "START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "configuration_tour",
+           "double_bridge"]  # fmt: skip
 
 #: What ``JointOptions.start_method`` takes: a Table II method, or ``"none"`` (no pipeline start).
 START_METHODS: tuple[str, ...] = (*METHODS, "none")
+#: What ``JointOptions.kick`` takes: double bridges cut anywhere, or half of them local (module docstring).
+KICKS: tuple[str, ...] = ("global", "mixed")
 
 
 @dataclass(frozen=True)
@@ -91,6 +99,9 @@ class JointOptions:
         before giving up on improving by segment moves (0: none).
     window : the largest segment length and relocation distance of a segment move (positions).
     max_kicks : stop after this many kicks (None: until the time limit).
+    kick : ``"global"`` (double bridges cut anywhere) or ``"mixed"`` (each kick, with probability
+        1/2, a local double bridge within ``kick_span`` consecutive positions instead).
+    kick_span : the window of a local double bridge (positions, >= 4).
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
     time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
@@ -110,6 +121,8 @@ class JointOptions:
     segment_evaluations: int = 0
     window: int = 12
     max_kicks: int | None = None
+    kick: str = "global"
+    kick_span: int = 24
     collision: str = "certified"
     margin: float = 0.0
     time_model: str = "velocity"
@@ -138,6 +151,10 @@ class JointOptions:
                 raise ValueError(f"{name} must be >= 0, got {value}")
         if self.window < 2:
             raise ValueError(f"window must be >= 2 positions, got {self.window}")
+        if self.kick not in KICKS:
+            raise ValueError(f"kick must be one of {list(KICKS)}, got {self.kick!r}")
+        if not (isinstance(self.kick_span, int | np.integer) and self.kick_span >= 4):
+            raise ValueError(f"kick_span must be an integer >= 4 positions, got {self.kick_span!r}")
 
 
 class OrderTables:
@@ -167,8 +184,7 @@ class OrderTables:
 
     def weights(self, goal_a: int, goal_b: int) -> np.ndarray:
         """Move times between the vertices of two goals, inf where known to collide."""
-        g = self.graph
-        return np.where(g.state(goal_a, goal_b) == 2, np.inf, g.cost_matrix(goal_a, goal_b))
+        return self.graph.weight_matrix(goal_a, goal_b)
 
     def step(self, dist: np.ndarray, goal_a: int, goal_b: int) -> np.ndarray:
         """One stage of the recursion: cheapest cost to each vertex of ``goal_b``."""
@@ -223,12 +239,23 @@ def configuration_tour(
     return [order[k] for k in tour]
 
 
-def double_bridge(order: Sequence[int], rng: np.random.Generator) -> list[int]:
-    """The double-bridge kick: cut the order at three random points and swap the middle segments."""
+def double_bridge(order: Sequence[int], rng: np.random.Generator, span: int | None = None) -> list[int]:
+    """The double-bridge kick: cut the order at three random points and swap the middle segments.
+
+    ``span``: the three cuts lie inside one window of ``span`` consecutive positions (at random
+    along the order), so the two segments swapped are neighbours and short; None (or a window
+    as long as the order): anywhere. Orders of fewer than 4 goals are reversed.
+    """
     order = list(order)
-    if len(order) < 4:
+    n = len(order)
+    if n < 4:
         return order[::-1]
-    a, b, c = np.sort(rng.choice(np.arange(1, len(order)), size=3, replace=False))
+    if span is None or span >= n - 1:
+        a, b, c = np.sort(rng.choice(np.arange(1, n), size=3, replace=False))
+    else:
+        span = max(int(span), 4)
+        first = int(rng.integers(0, n - span + 1))
+        a, b, c = np.sort(rng.choice(np.arange(first + 1, first + span), size=3, replace=False))
     return order[:a] + order[b:c] + order[a:b] + order[c:]
 
 
@@ -451,7 +478,8 @@ class JointOptimizer:
             while best is not None and (opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks):
                 self._check_time()
                 self.counts["kicks"] += 1
-                kicked = double_bridge(best_order, rng)
+                local = opts.kick == "mixed" and rng.random() < 0.5
+                kicked = double_bridge(best_order, rng, opts.kick_span if local else None)
                 result = self._dm(kicked)
                 if result.path is None:
                     continue

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from armtable.planners.search.graph import SearchGraph, SearchResult, finish_path, layer_stages
-from armtable.planners.search.kernels import min_plus_backward, min_plus_forward
+from armtable.planners.search.kernels import column_argmin, min_plus, min_plus_backward
 
 __all__ = ["dijkstra_search"]
 
@@ -49,37 +49,35 @@ def dijkstra_search(
     weights, states = [], []
     full = [np.array_equal(sel[s], np.arange(len(graph.vertices(goals[s])))) for s in range(n_stages)]
     for s in range(n_stages - 1):
-        cost, st = graph.cost_matrix(goals[s], goals[s + 1]), graph.state(goals[s], goals[s + 1])
-        if not (full[s] and full[s + 1]):  # a sub-selection (RS, one branch); all vertices: views
+        # All vertices: the graph's own weight and verdict matrices (it keeps the weights current,
+        # and every inf written here is a move that collides); a sub-selection (RS, one branch): copies.
+        w, st = graph.weight_matrix(goals[s], goals[s + 1]), graph.state(goals[s], goals[s + 1])
+        if not (full[s] and full[s + 1]):
             ix = np.ix_(sel[s], sel[s + 1])
-            cost, st = cost[ix], st[ix]
-        w = np.where(st == 2, np.inf, cost)
+            w, st = w[ix], st[ix]
         weights.append(w)
         states.append(st)
     budget = [expand] * (n_stages - 1)
     dist: list[np.ndarray] = [np.zeros(1)] + [np.empty(0)] * (n_stages - 1)
-    pred: list[np.ndarray] = [np.zeros(1, dtype=int)] + [np.empty(0, dtype=int)] * (n_stages - 1)
     back: list[np.ndarray] = [np.empty(0)] * (n_stages - 1) + [np.zeros(1)]
     stale = n_stages - 2
     dirty = 0
     for rounds in range(1, max_rounds + 1):
         for s in range(dirty, n_stages - 1):
-            dist[s + 1], pred[s + 1] = min_plus_forward(dist[s], weights[s])
+            dist[s + 1] = min_plus(dist[s], weights[s])
         if not np.isfinite(dist[-1][0]):
             failed = next((s for s in range(1, n_stages) if not np.isfinite(dist[s]).any()), n_stages - 1)
             return SearchResult(None, None, np.inf, failed_stage=failed, lazy_rounds=rounds)
         if dist[-1][0] >= cutoff:
             return SearchResult(None, None, float(dist[-1][0]), lazy_rounds=rounds, cut_off=True)
         local = [0] * n_stages
-        for s in range(n_stages - 1, 0, -1):
-            local[s - 1] = int(pred[s][local[s]])
-        requests = [
-            (goals[s], goals[s + 1], sel[s][local[s] : local[s] + 1], sel[s + 1][local[s + 1] : local[s + 1] + 1])
-            for s in range(n_stages - 1)
-        ]
-        path_hit = [h[0] for h in graph.check(requests)]
+        for s in range(n_stages - 1, 0, -1):  # the argmin min_plus_forward would have kept, on the path only
+            local[s - 1] = column_argmin(dist[s - 1], weights[s - 1], local[s])
+        chosen = [int(sel[s][local[s]]) for s in range(n_stages)]
+        moves = [(goals[s], chosen[s], goals[s + 1], chosen[s + 1]) for s in range(n_stages - 1)]
+        path_hit = graph.check_moves(moves).tolist()
         if not any(path_hit):
-            return finish_path(graph, goals, [int(sel[s][local[s]]) for s in range(n_stages)], rounds)
+            return finish_path(graph, goals, chosen, rounds)
         # Costs-to-go, for ranking the unchecked edges of the stages that collided. back[s]
         # depends on the weights of stages s.. only: those above ``stale`` are still current.
         bad_stages = [s for s in range(n_stages - 1) if path_hit[s]]
@@ -100,7 +98,10 @@ def dijkstra_search(
             if len(flat):
                 ii, jj = np.unravel_index(flat, f.shape)
                 expansion.append((s, ii, jj))
-        hits = graph.check([(goals[s], goals[s + 1], sel[s][ii], sel[s + 1][jj]) for s, ii, jj in expansion])
+        # Distinct flat indices of distinct stages: no move repeats, so none needs deduplicating.
+        hits = graph.check(
+            [(goals[s], goals[s + 1], sel[s][ii], sel[s + 1][jj]) for s, ii, jj in expansion], distinct=True
+        )
         for (s, ii, jj), h in zip(expansion, hits, strict=True):
             weights[s][ii[h], jj[h]] = np.inf
         dirty = min(bad_stages)

@@ -126,6 +126,8 @@ class SearchGraph:
     _state: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
     _costs: OrderedDict[tuple[int, int], np.ndarray] = field(init=False, default_factory=OrderedDict)
     _cost_bytes: int = field(init=False, default=0)
+    _weights: OrderedDict[tuple[int, int], np.ndarray] = field(init=False, default_factory=OrderedDict)
+    _weight_bytes: int = field(init=False, default=0)
 
     def __post_init__(self) -> None:
         check_collision_mode(self.collision, self.margin)
@@ -239,6 +241,49 @@ class SearchGraph:
                 self._cost_bytes -= self._costs.popitem(last=False)[1].nbytes
         return found
 
+    def weight_matrix(self, goal_a: int, goal_b: int) -> np.ndarray:
+        """``(V_a, V_b)`` edge weights: :meth:`cost_matrix` with ``inf`` where the move is known to collide (cached).
+
+        Kept current: every verdict the graph records (:meth:`record_verdicts`) updates it, so a
+        search reads it instead of masking the cost matrix each time. The cache is bounded by
+        ``cost_cache_bytes`` as the cost matrices' is (least recently used first; rebuilt, bit
+        for bit, from the costs and the verdicts when asked again). Callers may write ``inf``
+        into it only where a move really collides.
+        """
+        key = (goal_a, goal_b)
+        found = self._weights.get(key)
+        if found is not None:
+            self._weights.move_to_end(key)
+            return found
+        found = np.where(self.state(goal_a, goal_b) == 2, np.inf, self.cost_matrix(goal_a, goal_b))
+        self._weights[key] = found
+        self._weight_bytes += found.nbytes
+        if self.cost_cache_bytes is not None:
+            while self._weight_bytes > self.cost_cache_bytes and len(self._weights) > 1:
+                self._weight_bytes -= self._weights.popitem(last=False)[1].nbytes
+        return found
+
+    def record_verdicts(self, goal_a: int, goal_b: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> None:
+        """Record verdicts (1 = free, 2 = colliding) of moves ``vertex(goal_a, rows[m]) -> vertex(goal_b, cols[m])``.
+
+        Verdicts are written here (or, one move at a time, by :meth:`check_moves`), so that the
+        verdict matrices (:meth:`state`, both directions) and the cached weight matrices
+        (:meth:`weight_matrix`) stay consistent.
+        """
+        self.state(goal_a, goal_b)[rows, cols] = values
+        hit = values == 2
+        if hit.any():
+            self._weights_collide(goal_a, goal_b, rows[hit], cols[hit])
+
+    def _weights_collide(self, goal_a: int, goal_b: int, rows: np.ndarray | int, cols: np.ndarray | int) -> None:
+        """Set the cached weights of colliding moves (rows, columns of ``goal_a -> goal_b``) to inf, both ways."""
+        w = self._weights.get((goal_a, goal_b))
+        if w is not None:
+            w[rows, cols] = np.inf
+        w = self._weights.get((goal_b, goal_a))
+        if w is not None and (goal_a, goal_b) != (goal_b, goal_a):
+            w[cols, rows] = np.inf
+
     def state(self, goal_a: int, goal_b: int) -> np.ndarray:
         """``(V_a, V_b)`` int8 verdicts of the moves between two goals' vertices.
 
@@ -288,7 +333,7 @@ class SearchGraph:
             lo = 0
             for r, pairs in where:
                 ga, gb = requests[r][0], requests[r][1]
-                self.state(ga, gb)[pairs[:, 0], pairs[:, 1]] = np.where(hit[lo : lo + len(pairs)], 2, 1)
+                self.record_verdicts(ga, gb, pairs[:, 0], pairs[:, 1], np.where(hit[lo : lo + len(pairs)], 2, 1))
                 lo += len(pairs)
         return [self.state(ga, gb)[np.atleast_1d(ia), np.atleast_1d(ib)] == 2 for ga, gb, ia, ib in requests]
 
@@ -308,6 +353,8 @@ class SearchGraph:
             for m, h in zip(todo.tolist(), hit.tolist(), strict=True):
                 ga, va, gb, vb = moves[m]
                 self.state(ga, gb)[va, vb] = verdict[m] = 2 if h else 1
+                if h:
+                    self._weights_collide(ga, gb, va, vb)
         return verdict == 2
 
     def collides(self, goal_a: int, idx_a: np.ndarray, goal_b: int, idx_b: np.ndarray) -> np.ndarray:

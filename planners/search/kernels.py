@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["min_plus_backward", "min_plus_forward", "min_plus_into"]
+__all__ = ["column_argmin", "min_plus", "min_plus_backward", "min_plus_forward", "min_plus_into"]
 
 
 @njit(cache=True)
@@ -33,6 +33,32 @@ def min_plus_forward(dist: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray,
                 out[j] = v
                 pred[j] = i
     return out, pred
+
+
+@njit(cache=True)
+def min_plus(dist: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """``out[j] = min_i dist[i] + weights[i, j]``, ``(V_b,)`` (s): :func:`min_plus_forward` without the argmin.
+
+    The same values bit for bit (a minimum of the same sums); about twice as fast, since the
+    inner loop vectorises. DM's forward recursion: the argmin is needed only along the one path
+    it backtracks, :func:`column_argmin`.
+    """
+    out = np.full(weights.shape[1], np.inf)
+    min_plus_into(out, dist, weights)
+    return out
+
+
+@njit(cache=True)
+def column_argmin(dist: np.ndarray, weights: np.ndarray, j: int) -> int:
+    """``argmin_i dist[i] + weights[i, j]``: the predecessor :func:`min_plus_forward` gives ``j`` (0 if all inf)."""
+    best = np.inf
+    arg = 0
+    for i in range(weights.shape[0]):
+        v = dist[i] + weights[i, j]
+        if v < best:
+            best = v
+            arg = i
+    return arg
 
 
 @njit(cache=True)

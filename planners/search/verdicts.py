@@ -89,7 +89,7 @@ class VerdictStore:
                 continue
             rows, cols = np.divmod(flat.astype(np.int64), m.shape[1])
             unknown = m[rows, cols] == 0
-            m[rows[unknown], cols[unknown]] = value[unknown]
+            graph.record_verdicts(ga, gb, rows[unknown], cols[unknown], value[unknown])
             loaded += int(unknown.sum())
         return loaded
 

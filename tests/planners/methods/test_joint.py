@@ -81,6 +81,44 @@ def test_double_bridge_is_a_seeded_permutation():
     a = double_bridge(order, np.random.default_rng(5))
     assert sorted(a) == order and a != order
     assert a == double_bridge(order, np.random.default_rng(5))
+    # Global: the three cuts are drawn as they always were (a kick="global" run is unchanged).
+    x, y, z = np.sort(np.random.default_rng(5).choice(np.arange(1, 20), size=3, replace=False))
+    assert a == order[:x] + order[y:z] + order[x:y] + order[z:]
+
+
+def test_local_double_bridge_stays_in_its_window():
+    order = list(range(60))
+    rng = np.random.default_rng(2)
+    firsts = set()
+    for _ in range(300):
+        kicked = double_bridge(order, rng, span=10)
+        assert sorted(kicked) == order and kicked != order
+        moved = [i for i in range(60) if kicked[i] != order[i]]
+        assert moved[-1] - moved[0] < 10, "every changed position lies in one window of 10"
+        firsts.add(moved[0])
+    assert len(firsts) > 30, "windows are spread along the order"
+    same = np.random.default_rng(4), np.random.default_rng(4)
+    assert double_bridge(order, same[0], span=10) == double_bridge(order, same[1], span=10)
+    # A window as long as the order is the global kick.
+    assert double_bridge(order, np.random.default_rng(4), span=59) == double_bridge(order, np.random.default_rng(4))
+
+
+def test_kick_options_are_checked():
+    with pytest.raises(ValueError, match="kick must be one of"):
+        JointOptions(kick="random")
+    with pytest.raises(ValueError, match="kick_span"):
+        JointOptions(kick="mixed", kick_span=3)
+
+
+def test_mixed_kicks_keep_joint_exact_and_deterministic(inst):
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=6, kick="mixed", kick_span=4, time_limit=300)
+    a = JointOptimizer(inst, opts).solve()
+    b = JointOptimizer(inst, opts).solve()
+    assert [int(i) for i in a.order] == [int(i) for i in b.order] and a.working_time == b.working_time
+    assert a.stats["kicks"] == 6
+    # Its T is DM's exact value of its order, and no worse than its starts.
+    assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
+    assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
 
 
 @pytest.mark.slow

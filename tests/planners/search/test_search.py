@@ -151,6 +151,52 @@ def test_min_plus_kernels_equal_numpy():
     np.testing.assert_array_equal(min_plus_backward(w, back), (w + back[None, :]).min(axis=1))
 
 
+def test_min_only_kernel_and_column_argmin_equal_min_plus_forward():
+    """DM's forward pass keeps only the minima; the argmin it backtracks is taken per column: the same bits."""
+    from armtable.planners.search.kernels import column_argmin, min_plus, min_plus_forward
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        n_a, n_b = (int(x) for x in rng.integers(1, 60, size=2))
+        w = np.round(rng.random((n_a, n_b)), 2)  # rounded: many ties, which must go to the lowest index
+        w[rng.random(w.shape) < 0.3] = np.inf
+        dist = np.round(rng.random(n_a), 2)
+        dist[rng.random(n_a) < 0.2] = np.inf
+        out, pred = min_plus_forward(dist, w)
+        np.testing.assert_array_equal(min_plus(dist, w), out)
+        assert [column_argmin(dist, w, j) for j in range(n_b)] == pred.tolist()
+
+
+def test_weight_matrices_follow_every_recorded_verdict(small):
+    """The cached weights are the costs with inf at known collisions, both directions, through the LRU cap."""
+    g = make_graph(small, 30)
+    n = small.n_goals
+    pairs = [(a, b) for a in range(-1, n) for b in range(-1, n) if a != b]
+    first = g.weight_matrix(0, 1).copy()  # made before any verdict: all finite
+    assert np.isfinite(first).all()
+    g.cost_cache_bytes = 3 * first.nbytes  # small: matrices are evicted and rebuilt
+    rng = np.random.default_rng(5)
+    for step in range(60):
+        a, b = pairs[int(rng.integers(len(pairs)))]
+        g.weight_matrix(a, b)
+        g.weight_matrix(b, a)
+        size = (len(g.vertices(a)), len(g.vertices(b)))
+        k = int(rng.integers(1, 40))
+        rows, cols = rng.integers(size[0], size=k), rng.integers(size[1], size=k)
+        if step % 2:
+            g.check([(a, b, rows, cols)])
+        else:
+            g.check_moves([(a, int(i), b, int(j)) for i, j in zip(rows, cols, strict=True)])
+        for key in ((a, b), (b, a)):  # cached before the checks: updated in place, not rebuilt
+            expected = np.where(g.state(*key) == 2, np.inf, g.cost_matrix(*key))
+            np.testing.assert_array_equal(g._weights[key], expected)
+    assert (np.concatenate([m.ravel() for m in g.verdict_matrices().values()]) == 2).any()
+    for a, b in pairs:
+        expected = np.where(g.state(a, b) == 2, np.inf, g.cost_matrix(a, b))
+        np.testing.assert_array_equal(g.weight_matrix(a, b), expected)
+    assert g._weight_bytes <= 3 * first.nbytes + max(m.nbytes for m in g._weights.values())
+
+
 def test_check_moves_agrees_with_check_and_caches(small):
     g = make_graph(small, 30)
     rng = np.random.default_rng(1)
