@@ -31,8 +31,8 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    the order; ``kick="mixed"`` makes every other kick, at random, a *local* double bridge, its
    three cuts within ``kick_span`` consecutive positions (the segment double bridge of chained
    Lin-Kernighan, Applegate, Cook and Rohe 2003): short segments swapped between neighbours,
-   which DM and the configuration tours take to a nearby local optimum in about half the time
-   of a global kick (``benchmarks/joint_speed.py``). The time limit or Ctrl-C inside a local search
+   cheaper to take to a local optimum (a 60-s run makes about 1.3x the kicks), but no better on
+   average (``benchmarks/joint_kicks.py``). The time limit or Ctrl-C inside a local search
    keeps the best order that search had reached.
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``

@@ -90,6 +90,36 @@ class SearchResult:
     stages: list[int] | None = None
 
 
+class _MatrixCache:
+    """Matrices by goal pair, least recently used dropped first once they hold more than a limit (bytes)."""
+
+    def __init__(self) -> None:
+        self.items: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
+        self.nbytes = 0
+
+    def get(self, key: tuple[int, int]) -> np.ndarray | None:
+        """The matrix of ``key`` (now the most recently used), or None."""
+        found = self.items.get(key)
+        if found is not None:
+            self.items.move_to_end(key)
+        return found
+
+    def peek(self, key: tuple[int, int]) -> np.ndarray | None:
+        """The matrix of ``key`` without touching the order of use, or None."""
+        return self.items.get(key)
+
+    def put(self, key: tuple[int, int], matrix: np.ndarray, limit: int | None) -> None:
+        """Keep ``matrix`` (a new key); then drop the least recently used while above ``limit`` bytes.
+
+        None: no limit. The matrix just kept is never dropped.
+        """
+        self.items[key] = matrix
+        self.nbytes += matrix.nbytes
+        if limit is not None:
+            while self.nbytes > limit and len(self.items) > 1:
+                self.nbytes -= self.items.popitem(last=False)[1].nbytes
+
+
 @dataclass
 class SearchGraph:
     """Vertices, edge weights and collision verdicts of one instance, shared across orders.
@@ -124,10 +154,8 @@ class SearchGraph:
     build_time: float = field(init=False, default=0.0)
     _boxes: CellBoxes = field(init=False)
     _state: dict[tuple[int, int], np.ndarray] = field(init=False, default_factory=dict)
-    _costs: OrderedDict[tuple[int, int], np.ndarray] = field(init=False, default_factory=OrderedDict)
-    _cost_bytes: int = field(init=False, default=0)
-    _weights: OrderedDict[tuple[int, int], np.ndarray] = field(init=False, default_factory=OrderedDict)
-    _weight_bytes: int = field(init=False, default=0)
+    _costs: _MatrixCache = field(init=False, default_factory=_MatrixCache)
+    _weights: _MatrixCache = field(init=False, default_factory=_MatrixCache)
 
     def __post_init__(self) -> None:
         check_collision_mode(self.collision, self.margin)
@@ -231,14 +259,9 @@ class SearchGraph:
         """
         key = (goal_a, goal_b)
         found = self._costs.get(key)
-        if found is not None:
-            self._costs.move_to_end(key)
-            return found
-        found = self._costs[key] = self.pairwise_move_time(self.vertices(goal_a), self.vertices(goal_b))
-        self._cost_bytes += found.nbytes
-        if self.cost_cache_bytes is not None:
-            while self._cost_bytes > self.cost_cache_bytes and len(self._costs) > 1:
-                self._cost_bytes -= self._costs.popitem(last=False)[1].nbytes
+        if found is None:
+            found = self.pairwise_move_time(self.vertices(goal_a), self.vertices(goal_b))
+            self._costs.put(key, found, self.cost_cache_bytes)
         return found
 
     def weight_matrix(self, goal_a: int, goal_b: int) -> np.ndarray:
@@ -252,15 +275,9 @@ class SearchGraph:
         """
         key = (goal_a, goal_b)
         found = self._weights.get(key)
-        if found is not None:
-            self._weights.move_to_end(key)
-            return found
-        found = np.where(self.state(goal_a, goal_b) == 2, np.inf, self.cost_matrix(goal_a, goal_b))
-        self._weights[key] = found
-        self._weight_bytes += found.nbytes
-        if self.cost_cache_bytes is not None:
-            while self._weight_bytes > self.cost_cache_bytes and len(self._weights) > 1:
-                self._weight_bytes -= self._weights.popitem(last=False)[1].nbytes
+        if found is None:
+            found = np.where(self.state(goal_a, goal_b) == 2, np.inf, self.cost_matrix(goal_a, goal_b))
+            self._weights.put(key, found, self.cost_cache_bytes)
         return found
 
     def record_verdicts(self, goal_a: int, goal_b: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> None:
@@ -277,10 +294,10 @@ class SearchGraph:
 
     def _weights_collide(self, goal_a: int, goal_b: int, rows: np.ndarray | int, cols: np.ndarray | int) -> None:
         """Set the cached weights of colliding moves (rows, columns of ``goal_a -> goal_b``) to inf, both ways."""
-        w = self._weights.get((goal_a, goal_b))
+        w = self._weights.peek((goal_a, goal_b))
         if w is not None:
             w[rows, cols] = np.inf
-        w = self._weights.get((goal_b, goal_a))
+        w = self._weights.peek((goal_b, goal_a))
         if w is not None and (goal_a, goal_b) != (goal_b, goal_a):
             w[cols, rows] = np.inf
 

@@ -189,12 +189,12 @@ def test_weight_matrices_follow_every_recorded_verdict(small):
             g.check_moves([(a, int(i), b, int(j)) for i, j in zip(rows, cols, strict=True)])
         for key in ((a, b), (b, a)):  # cached before the checks: updated in place, not rebuilt
             expected = np.where(g.state(*key) == 2, np.inf, g.cost_matrix(*key))
-            np.testing.assert_array_equal(g._weights[key], expected)
+            np.testing.assert_array_equal(g._weights.items[key], expected)
     assert (np.concatenate([m.ravel() for m in g.verdict_matrices().values()]) == 2).any()
     for a, b in pairs:
         expected = np.where(g.state(a, b) == 2, np.inf, g.cost_matrix(a, b))
         np.testing.assert_array_equal(g.weight_matrix(a, b), expected)
-    assert g._weight_bytes <= 3 * first.nbytes + max(m.nbytes for m in g._weights.values())
+    assert g._weights.nbytes <= 3 * first.nbytes + max(m.nbytes for m in g._weights.items.values())
 
 
 def test_check_moves_agrees_with_check_and_caches(small):
