@@ -29,6 +29,7 @@ from multiprocessing import get_context
 from armtable.experiments.plan import RunSpec
 from armtable.experiments.worker import RunResult, error_result, execute_run, set_threads
 from armtable.planners.fileio import InputError
+from armtable.planners.pools import terminate_pool
 
 __all__ = ["RAY_ADDRESS_VARIABLE", "LocalBackend", "RayBackend", "SerialBackend", "make_backend"]
 
@@ -87,27 +88,7 @@ class LocalBackend:
             if finished:
                 pool.shutdown(wait=True)
             else:
-                _terminate(pool)
-
-
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Stop a pool now, runs in progress included, and wait until its processes are gone."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    if hasattr(pool, "terminate_workers"):  # Python >= 3.14 (it signals the workers, but does not wait)
-        pool.terminate_workers()
-    else:
-        pool.shutdown(wait=False, cancel_futures=True)
-        for p in processes:
-            if p.is_alive():
-                p.terminate()
-    for p in processes:
-        p.join(timeout=10)
-        if p.is_alive():  # SIGTERM not acted on within 10 s (a busy machine): SIGKILL, then reap
-            p.kill()
-            p.join(timeout=10)
-    # The pool's manager thread also joins its workers; wait for it, so that no worker is left
-    # unreaped when this returns (a worker reaped by that thread alone stays listed as a child).
-    pool.shutdown(wait=True)
+                terminate_pool(pool)
 
 
 class RayBackend:

@@ -33,7 +33,10 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    Lin-Kernighan, Applegate, Cook and Rohe 2003): short segments swapped between neighbours,
    cheaper to take to a local optimum (a 60-s run makes about 1.3x the kicks), but no better on
    average (``benchmarks/joint_kicks.py``). The time limit or Ctrl-C inside a local search
-   keeps the best order that search had reached.
+   keeps the best order that search had reached. ``workers=K`` (K > 1) works the kicks in rounds
+   of K from the same incumbent, one in this process and K - 1 in worker processes
+   (:mod:`armtable.planners.methods.joint_pool`), keeping the round's best: about K times the
+   kicks on K free cores.
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
 (cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
@@ -52,11 +55,13 @@ kind the result descends from;
 
 Determinism: the kicks, the segment-move order and LKH all draw from ``seed`` (OR-Tools is
 deterministic by itself); with ``max_kicks`` (and a time limit that is not reached) a run is the
-same on any machine.
+same on any machine, for a given ``workers`` (with more than one, each kick draws from its own
+seed, so the search differs from the sequential one).
 """
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -64,6 +69,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from armtable.planners.methods.checks import check_search_options
+from armtable.planners.methods.joint_pool import ROUND_KICKS, KickOutcome, KickPool
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
 from armtable.planners.ordering import DEFAULT_TSP, matrix_tour_order
 from armtable.planners.problem.candidates import TILT_STEP
@@ -102,6 +108,10 @@ class JointOptions:
     kick : ``"global"`` (double bridges cut anywhere) or ``"mixed"`` (each kick, with probability
         1/2, a local double bridge within ``kick_span`` consecutive positions instead).
     kick_span : the window of a local double bridge (positions, >= 4).
+    workers : kicks worked at a time, each in its own process but one (1: one process, the
+        sequential search; more: rounds of kicks from the same incumbent, the best kept,
+        :mod:`armtable.planners.methods.joint_pool`; each kick then draws from its own seed, so
+        the result differs from the sequential search's, and is the same for the same workers).
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
     time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
@@ -123,6 +133,7 @@ class JointOptions:
     max_kicks: int | None = None
     kick: str = "global"
     kick_span: int = 24
+    workers: int = 1
     collision: str = "certified"
     margin: float = 0.0
     time_model: str = "velocity"
@@ -155,6 +166,9 @@ class JointOptions:
             raise ValueError(f"kick must be one of {list(KICKS)}, got {self.kick!r}")
         if not (isinstance(self.kick_span, int | np.integer) and self.kick_span >= 4):
             raise ValueError(f"kick_span must be an integer >= 4 positions, got {self.kick_span!r}")
+        integer = isinstance(self.workers, int | np.integer) and not isinstance(self.workers, bool)
+        if not (integer and self.workers >= 1):
+            raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
 
 
 class OrderTables:
@@ -395,6 +409,35 @@ class JointOptimizer:
             if not improved:
                 return order, result
 
+    def _kick(self, order: list[int], rng: np.random.Generator) -> tuple[list[int], SearchResult] | None:
+        """One kick of ``order``: a double bridge placed by DM and taken to a local optimum (None: no path)."""
+        self.counts["kicks"] += 1
+        local = self.options.kick == "mixed" and rng.random() < 0.5
+        kicked = double_bridge(order, rng, self.options.kick_span if local else None)
+        result = self._dm(kicked)
+        if result.path is None:
+            return None
+        return self.local_search(kicked, result, rng)
+
+    def run_kick(self, order: Sequence[int], seed: int, seconds: float) -> KickOutcome:
+        """One kick of ``order`` from ``seed``, stopped ``seconds`` from now (a round's kick, ``workers`` > 1)."""
+        self._deadline = time.perf_counter() + seconds
+        self._reached = None
+        before, checks = dict(self.counts), self.graph.checks
+        outcome = KickOutcome(None, None)
+        try:
+            found = self._kick([int(i) for i in order], np.random.default_rng(seed))
+            if found is not None:
+                outcome.order, outcome.result = found
+        except _TimeUpError:
+            outcome.time_up = True
+            if self._reached is not None:
+                outcome.order, outcome.result = self._reached[1], self._reached[2]
+        outcome.counts = {k: v - before[k] for k, v in self.counts.items()}
+        outcome.checks = self.graph.checks - checks
+        outcome.seconds = time.perf_counter() + seconds - self._deadline
+        return outcome
+
     def _pipeline_start(self) -> Solution:
         """The starting pipeline's solution, or with ``start_method="none"`` an empty stand-in."""
         if self.options.start_method != "none":
@@ -406,9 +449,18 @@ class JointOptimizer:
 
     def solve(self, progress: Callable[[str], None] | None = None) -> Solution:
         """Run the starting pipeline, then the iterated local search; returns the best solution."""
+        clock = time.perf_counter() - self.graph.build_time  # calc time and the limit count the candidates
+        workers = self.options.workers
+        pool = KickPool(self.instance, self.options, workers - 1) if workers > 1 else None
+        try:
+            return self._solve(progress, clock, pool)
+        finally:
+            if pool is not None:
+                pool.close()
+
+    def _solve(self, progress: Callable[[str], None] | None, clock: float, pool: KickPool | None) -> Solution:
         say = progress or (lambda msg: None)
         opts = self.options
-        clock = time.perf_counter() - self.graph.build_time  # calc time and the limit count the candidates
         self._deadline = clock + opts.time_limit
         rng = np.random.default_rng(opts.seed)
         self._reached = None
@@ -444,6 +496,7 @@ class JointOptimizer:
             if opts.start_order is None:
                 return start
         interrupted = time_up = False
+        pool_checks = 0  # move checks of the pool's processes
         history: list[tuple[float, float]] = []
         best_kind, best_order, best = "", [], None
 
@@ -475,18 +528,34 @@ class JointOptimizer:
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
                 consider(kind, order, result)
+            if pool is not None:
+                pool.begin_rounds()
             while best is not None and (opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks):
                 self._check_time()
-                self.counts["kicks"] += 1
-                local = opts.kick == "mixed" and rng.random() < 0.5
-                kicked = double_bridge(best_order, rng, opts.kick_span if local else None)
-                result = self._dm(kicked)
-                if result.path is None:
-                    continue
                 self._searching = best_kind
-                order, result = self.local_search(kicked, result, rng)
-                if consider(best_kind, order, result):
-                    say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                if pool is None:
+                    found = self._kick(best_order, rng)
+                    if found is not None and consider(best_kind, *found):
+                        say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                    continue
+                # A round: kicks from the incumbent, some here, the others in the pool.
+                n = ROUND_KICKS * opts.workers
+                if opts.max_kicks is not None:
+                    n = min(n, opts.max_kicks - self.counts["kicks"])
+                seeds = [int(rng.integers(2**63 - 1)) for _ in range(n)]
+                here = functools.partial(self.run_kick, best_order)
+                outcomes = pool.round(best_order, seeds, self._deadline - time.perf_counter(), here)
+                for outcome in outcomes:
+                    if not outcome.in_pool:
+                        continue  # its counts are already this process's own
+                    for key, value in outcome.counts.items():
+                        self.counts[key] += value
+                    pool_checks += outcome.checks
+                for outcome in outcomes:
+                    if outcome.order is not None and consider(best_kind, outcome.order, outcome.result):
+                        say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                if any(outcome.time_up for outcome in outcomes):
+                    raise _TimeUpError
         except _TimeUpError:
             time_up = True
         except KeyboardInterrupt:
@@ -511,7 +580,8 @@ class JointOptimizer:
             "start_working_times_s": start_values,
             **self.counts,
             "improvements": history,
-            "collision_checks": g.checks,
+            "collision_checks": g.checks + pool_checks,
+            "workers": opts.workers,
             "interrupted": interrupted,
             "time_limit_reached": time_up,
         }

@@ -195,3 +195,75 @@ def test_ctrl_c_keeps_the_best_so_far(inst, monkeypatch):
     assert sol.stats["interrupted"] and len(calls) == 3
     assert sol.feasible and sol.working_time <= sol.stats["start_working_time_s"] + 1e-12
     assert verify_solution(inst, sol.to_dict()).valid
+
+
+def test_ctrl_c_in_a_round_of_kicks_stops_the_workers(inst, monkeypatch):
+    import multiprocessing
+
+    import armtable.planners.methods.joint as joint
+    from armtable.planners.methods.joint_pool import KickPool
+
+    real_tour, real_begin, calls = joint.configuration_tour, KickPool.begin_rounds, []
+
+    def begin(pool):
+        calls.append("rounds")
+        real_begin(pool)
+
+    def interrupt_in_second_round_tour(*args, **kwargs):
+        if calls:  # the rounds have begun: this is the calling process's kick
+            calls.append("tour")
+            if len(calls) == 3:
+                raise KeyboardInterrupt
+        return real_tour(*args, **kwargs)
+
+    monkeypatch.setattr(KickPool, "begin_rounds", begin)
+    monkeypatch.setattr(joint, "configuration_tour", interrupt_in_second_round_tour)
+    sol = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=1, max_kicks=50, workers=2)).solve()
+    assert sol.stats["interrupted"] and calls == ["rounds", "tour", "tour"]
+    assert sol.stats["kicks"] < 50
+    for child in multiprocessing.active_children():  # the pool's processes are gone
+        child.join(timeout=10)
+        assert not child.is_alive()
+    assert sol.feasible and sol.working_time <= min(sol.stats["start_working_times_s"].values()) + 1e-12
+    assert verify_solution(inst, sol.to_dict()).valid
+
+
+def test_workers_option_is_checked():
+    for bad in (0, -1, True, 1.5):
+        with pytest.raises(ValueError, match="workers must be an integer >= 1"):
+            JointOptions(workers=bad)
+
+
+def test_a_kick_gives_the_same_answer_whatever_verdicts_are_cached(inst):
+    """What a round's kick returns depends on its order and seed only, not on what its process
+    has checked before: the property that makes ``workers`` > 1 reproducible."""
+    opts = JointOptions(start_method="gm", start_max_orders=1, kick="mixed", kick_span=4)
+    warm, cold = JointOptimizer(inst, opts), JointOptimizer(inst, opts)
+    order = [int(i) for i in warm.solver.solve().order]
+    for seed in (11, 12, 13):  # knowledge the cold optimiser does not have
+        warm.run_kick(order, seed, 1e9)
+    assert warm.graph.checks > cold.graph.checks
+    found = 0
+    for seed in (5, 6, 7, 8):
+        a, b = warm.run_kick(order, seed, 1e9), cold.run_kick(order, seed, 1e9)
+        assert not a.time_up and not b.time_up
+        assert a.order == b.order
+        if a.order is not None:
+            found += 1
+            assert a.result.working_time == b.result.working_time
+            assert a.result.vertices == b.result.vertices
+            assert a.result.working_time == pytest.approx(cold.exact(a.order))
+        assert a.counts["kicks"] == 1
+    assert found
+
+
+def test_workers_are_exact_reproducible_and_verify(inst):
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=5, workers=2, time_limit=300)
+    a = JointOptimizer(inst, opts).solve()
+    b = JointOptimizer(inst, opts).solve()
+    assert a.feasible and [int(i) for i in a.order] == [int(i) for i in b.order]
+    assert a.working_time == b.working_time
+    assert a.stats["kicks"] == 5 and a.stats["workers"] == 2 and a.settings["workers"] == 2
+    assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
+    assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
+    assert verify_solution(inst, a.to_dict()).valid
