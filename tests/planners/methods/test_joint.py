@@ -267,3 +267,14 @@ def test_workers_are_exact_reproducible_and_verify(inst):
     assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
     assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
     assert verify_solution(inst, a.to_dict()).valid
+
+
+def test_cli_workers_flag_is_checked(tmp_path, capsys):
+    from armtable.cli import main
+
+    out = tmp_path / "x.json"
+    assert main(["solve", "obj1", "--method", "dm", "--workers", "2", "--out", str(out)]) == 2
+    assert "--workers" in capsys.readouterr().err
+    assert main(["solve", "obj1", "--method", "joint", "--workers", "0", "--out", str(out)]) == 2  # below its range
+    assert "--workers" in capsys.readouterr().err
+    assert not out.exists()
