@@ -101,7 +101,7 @@ def markdown(report: dict[str, Any]) -> str:
     limits = report["limits"]
     base = report["baseline_limit"]
     lines = [f"`joint` against revision `{report['baseline_rev']}` (one process per run, one after the other); "
-             "produced by `python benchmarks/joint_speed.py`.", ""]  # fmt: skip
+             "produced by `python benchmarks/joint_speed.py`. T in s, the run's kicks in brackets.", ""]  # fmt: skip
     for label in report["variants"] if limits else []:
         lines += [f"New code, options {label}:", "",
                   f"| object | baseline {base:g} s | " + " | ".join(f"new {t:g} s" for t in limits)
@@ -112,7 +112,9 @@ def markdown(report: dict[str, Any]) -> str:
             runs = row["new"][label]
             new = [runs[str(t)]["T"] for t in limits]
             equal = runs.get(str(base))
-            lines.append(f"| {row['object']} | {b:.4f} | " + " | ".join(f"{t:.4f}" for t in new)
+            kicks = [runs[str(t)].get("kicks") for t in limits]
+            lines.append(f"| {row['object']} | {b:.4f} ({row['baseline'].get('kicks')}) | "
+                         + " | ".join(f"{t:.4f} ({k})" for t, k in zip(new, kicks, strict=True))
                          + f" | {'yes' if new[0] <= b + 1e-9 else 'no'} | "
                          + (f"{100 * (equal['T'] / b - 1):+.1f} %" if equal else "-") + " |")  # fmt: skip
         lines.append("")
