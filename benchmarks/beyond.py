@@ -12,7 +12,9 @@ DM; not time-limited), and at every limit of ``--limits`` (s) the time-limited m
 up-front move checks come on top); then the free-move lower bound (``armtable bound``'s) and every
 gap to it. ``joint``'s and ``gtsp_lkh``'s plans are verified. ``--random K`` adds K random objects
 (N = 25..75, seeds 5000..). The run writes ``--out`` after every object and skips the objects
-already there, so it can be stopped (Ctrl-C) and resumed.
+already there, so it can be stopped (Ctrl-C) and resumed. Every run records ``usage``
+(:mod:`armtable.experiments.usage`: wall and CPU time, the load average it started under), so a
+timed row that shared its core with another job can be seen in the results file.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.experiments.usage import measured_usage
 from armtable.planners.bound import instance_bound
 from armtable.planners.fileio import read_json, write_atomic, write_json
 from armtable.planners.methods import make_options, solve
@@ -37,9 +40,9 @@ TIMED = ("joint", "gtsp_lkh", "gtsp")
 
 
 def _run(inst: Instance, method: str, verify: bool = False, **fields: Any) -> dict[str, Any]:
-    start = time.perf_counter()
-    sol = solve(inst, method, make_options(method, **fields))
-    row: dict[str, Any] = {"T": sol.working_time, "calc_s": time.perf_counter() - start}
+    with measured_usage() as usage:
+        sol = solve(inst, method, make_options(method, **fields))
+    row: dict[str, Any] = {"T": sol.working_time, "calc_s": usage.wall_s, "usage": usage.as_dict()}
     if "improvements" in sol.stats:
         row["improvements"] = sol.stats["improvements"]  # [calc time (s), T (s)] of each new best
     if verify:

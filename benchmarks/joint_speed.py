@@ -18,6 +18,10 @@ be measured against the baseline and the defaults in the same run.
 ``K`` kicks (no time limit) on every object. Where the two give the same T they did the same work
 (same orders, same DM values), so the ratio of their calc times is the speed-up per unit of search,
 free of the timing noise that a time-limited run turns into different trajectories.
+
+Every run records ``usage`` (:mod:`armtable.experiments.usage`): its process's wall and CPU time
+(the warm-up solve included) and the load average it started under, so that a run that had to
+share its core shows as a ``cpu_share`` below 1 (above 1 with ``workers``).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from armtable.experiments.usage import measured_usage
 from armtable.planners.fileio import write_atomic, write_json
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,8 +97,9 @@ def run_joint(
         raise RuntimeError(f"the run would import {where.stdout.strip()}, not the code under {expected}")
     argv = [sys.executable, "-c", _RUN, obj, str(limit), "none" if max_kicks is None else str(max_kicks),
             json.dumps(fields or {})]  # fmt: skip
-    done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True, check=True)
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    with measured_usage() as usage:
+        done = subprocess.run(argv, env=env, cwd=cwd, capture_output=True, text=True, check=True)
+    return {**json.loads(done.stdout.strip().splitlines()[-1]), "usage": usage.as_dict()}
 
 
 def markdown(report: dict[str, Any]) -> str:
