@@ -218,12 +218,12 @@ def test_ctrl_c_in_a_round_of_kicks_stops_the_workers(inst, monkeypatch):
 
     monkeypatch.setattr(KickPool, "begin_rounds", begin)
     monkeypatch.setattr(joint, "configuration_tour", interrupt_in_second_round_tour)
+    earlier = {child.pid for child in multiprocessing.active_children()}  # other tests' processes, if any linger
     sol = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=1, max_kicks=50, workers=2)).solve()
     assert sol.stats["interrupted"] and calls == ["rounds", "tour", "tour"]
     assert sol.stats["kicks"] < 50
-    for child in multiprocessing.active_children():  # the pool's processes are gone
-        child.join(timeout=10)
-        assert not child.is_alive()
+    left = [child for child in multiprocessing.active_children() if child.pid not in earlier]
+    assert not left, f"the pool's processes are still there when solve returns: {left}"
     assert sol.feasible and sol.working_time <= min(sol.stats["start_working_times_s"].values()) + 1e-12
     assert verify_solution(inst, sol.to_dict()).valid
 
