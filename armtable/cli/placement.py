@@ -48,6 +48,7 @@ def _method_fields(args: argparse.Namespace) -> dict:
     for name in plan._METHOD_FIELDS:  # flags that place-base does not take are left unset
         if not hasattr(flags, name):
             setattr(flags, name, None)
+    flags.workers = None  # place-base's --workers is its parallel evaluations, not joint's kick workers
     options = plan._solve_options(flags)
     defaults = type(options)(**({"method": args.method} if hasattr(options, "method") else {}))
     return {f.name: getattr(options, f.name) for f in dataclasses.fields(options)
