@@ -143,8 +143,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed", "time_model")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "collision", "margin", "start_method",
-                  "start_time_limit", "tsp", "tilt_step", "tilt_range")  # fmt: skip
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "collision", "margin",
+                  "start_method", "start_time_limit", "tsp", "tilt_step", "tilt_range")  # fmt: skip
 
 
 def _solve_options(args: argparse.Namespace) -> object:
@@ -430,6 +430,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="joint: kicks worked at a time, each in its own process but one (default 1: the sequential"
                     " search); with more, rounds of kicks from the same incumbent, reproducible for the same"
                     " number")  # fmt: skip
+    so.add_argument("--tour-trials", type=integer(1, 10**6),
+                    help="joint: LKH's MAX_TRIALS in each configuration tour (default: LKH's, the tour's node count)")
     so.add_argument("--start-order", metavar="FILE",
                     help="joint: a warm start, the goal order of FILE: a solution JSON of this instance (as solve"
                     " and evaluate write) or a JSON list of its goal ids; searched first, and the result is never"

@@ -112,6 +112,10 @@ class JointOptions:
         sequential search; more: rounds of kicks from the same incumbent, the best kept,
         :mod:`armtable.planners.methods.joint_pool`; each kick then draws from its own seed, so
         the result differs from the sequential search's, and is the same for the same workers).
+    tour_trials : LKH's MAX_TRIALS in each configuration tour (None: LKH's default, the tour's node
+        count, N + 1; ``tsp="lkh"`` only). Fewer trials make a tour cheaper and its proposal rougher:
+        10 gave 0.84 % lower T at 60 s on obj4..obj6, seeds 0 and 1, in a first trial (the
+        closing note of 0.8.0); it is not the default until the published runs are redone with it.
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
     time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
@@ -134,6 +138,7 @@ class JointOptions:
     kick: str = "global"
     kick_span: int = 24
     workers: int = 1
+    tour_trials: int | None = None
     collision: str = "certified"
     margin: float = 0.0
     time_model: str = "velocity"
@@ -169,6 +174,12 @@ class JointOptions:
         integer = isinstance(self.workers, int | np.integer) and not isinstance(self.workers, bool)
         if not (integer and self.workers >= 1):
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
+        if self.tour_trials is not None:
+            integer = isinstance(self.tour_trials, int | np.integer) and not isinstance(self.tour_trials, bool)
+            if not (integer and self.tour_trials >= 1):
+                raise ValueError(f"tour_trials must be None or an integer >= 1, got {self.tour_trials!r}")
+            if self.tsp != "lkh":
+                raise ValueError(f"tour_trials is LKH's MAX_TRIALS: it needs tsp 'lkh', not {self.tsp!r}")
 
 
 class OrderTables:
@@ -226,12 +237,14 @@ def configuration_tour(
     seed: int = 0,
     runs: int = 1,
     tsp: str = DEFAULT_TSP,
+    max_trials: int | None = None,
 ) -> list[int]:
     """The best order (by the ``tsp`` backend) through fixed configurations: goal ``order[s]`` at ``vertices[s]``.
 
     The tour starts and ends at home; a move's cost is its time (the graph's time model), plus a large penalty where the
     straight move collides (checked through ``graph``, so verdicts are cached and shared with
-    DM). ``runs`` is LKH's number of restarts (OR-Tools has none). Returns a permutation of ``order``.
+    DM). ``runs`` is LKH's number of restarts (OR-Tools has none), ``max_trials`` its MAX_TRIALS per
+    run (None: LKH's default, the node count). Returns a permutation of ``order``.
     """
     order = [int(g) for g in order]
     goals = [HOME, *order]
@@ -249,7 +262,7 @@ def configuration_tour(
     penalty = 1.01 * float(cost[given[:-1], given[1:]].sum()) + 1e-9
     cost[a[hit], b[hit]] += penalty
     cost[b[hit], a[hit]] += penalty
-    tour = matrix_tour_order(cost, seed=seed, runs=runs, tsp=tsp)  # node k is goals[k]
+    tour = matrix_tour_order(cost, seed=seed, runs=runs, tsp=tsp, max_trials=max_trials)  # node k is goals[k]
     return [order[k] for k in tour]
 
 
@@ -382,7 +395,8 @@ class JointOptimizer:
                 self._check_time()
                 self.counts["configuration_tours"] += 1
                 seed = int(rng.integers(2**31 - 1))
-                candidate = configuration_tour(self.graph, order, result.vertices, seed=seed, tsp=opts.tsp)
+                candidate = configuration_tour(self.graph, order, result.vertices, seed=seed, tsp=opts.tsp,
+                                               max_trials=opts.tour_trials)  # fmt: skip
                 if candidate == order:
                     break  # result is already DM's optimum for this order
                 found = self._dm(candidate, cutoff=result.working_time - 1e-12)

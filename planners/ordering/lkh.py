@@ -48,16 +48,17 @@ WEIGHT_UNITS = 1_000_000
 _DUMMY_FAR = 3 * WEIGHT_UNITS
 
 
-def lkh_tour(weights: np.ndarray, seed: int, runs: int = LKH_RUNS) -> list[int]:
+def lkh_tour(weights: np.ndarray, seed: int, runs: int = LKH_RUNS, max_trials: int | None = None) -> list[int]:
     """Solve a TSP on an integer weight matrix ``(M, M)`` with LKH (elkai); ATSP if it is asymmetric.
 
-    Mirrors ``elkai.DistanceMatrix.solve_tsp`` but also passes LKH's SEED and RUNS.
+    Mirrors ``elkai.DistanceMatrix.solve_tsp`` but also passes LKH's SEED and RUNS, and
+    ``max_trials`` as MAX_TRIALS (None: LKH's default, the node count).
     Returns the 0-based tour (each node once, no return to start; for an ATSP in the direction
     of travel).
     """
     from armtable.planners.ordering.lkh_problem import solve_lkh_problem
 
-    return solve_lkh_problem(weights, seed=seed, runs=runs).tour
+    return solve_lkh_problem(weights, seed=seed, runs=runs, max_trials=max_trials).tour
 
 
 def _fixed_endpoints(path: list[int], first: int, last: int) -> list[int]:
@@ -78,7 +79,9 @@ def _fixed_endpoints(path: list[int], first: int, last: int) -> list[int]:
     return path[i::-1] + path[i + 1 : j] + path[j + 1 :][::-1] + [path[j]]
 
 
-def lkh_route(weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs: int = LKH_RUNS) -> list[int]:
+def lkh_route(
+    weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs: int = LKH_RUNS, max_trials: int | None = None
+) -> list[int]:
     """A near-optimal route through every node of ``weights`` by LKH (:func:`lkh_tour`).
 
     Args:
@@ -88,6 +91,7 @@ def lkh_route(weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs
         last: its last node; ``last == first`` asks for a closed tour back to ``first``.
         seed: non-negative LKH seed (``seed + 1`` is passed to LKH).
         runs: LKH's RUNS (independent restarts, the best kept).
+        max_trials: LKH's MAX_TRIALS per run (None: LKH's default, the node count).
 
     Returns:
         The nodes in visiting order, a permutation of ``range(M)`` starting with ``first`` (and,
@@ -100,7 +104,7 @@ def lkh_route(weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs
     m = weights.shape[0]
     symmetric = np.array_equal(weights, weights.T)
     if first == last:
-        tour = lkh_tour(weights, seed, runs)
+        tour = lkh_tour(weights, seed, runs, max_trials)
         k = tour.index(first)
         return tour[k:] + tour[:k]
     full = np.full((m + 1, m + 1), _DUMMY_FAR, dtype=np.int64)
@@ -109,7 +113,7 @@ def lkh_route(weights: np.ndarray, first: int, last: int, *, seed: int = 0, runs
     full[m, first] = full[last, m] = 0
     if symmetric:
         full[first, m] = full[m, last] = 0
-    tour = lkh_tour(full, seed, runs)
+    tour = lkh_tour(full, seed, runs, max_trials)
     k = tour.index(m)
     path = tour[k + 1 :] + tour[:k]
     if symmetric and path[0] == last and path[-1] == first:

@@ -71,18 +71,19 @@ def tour_order(positions: np.ndarray, home: np.ndarray, *, seed: int = 0, tsp: s
 
 
 def matrix_tour_order(
-    dist: np.ndarray, *, seed: int = 0, runs: int = LKH_RUNS, tsp: str = DEFAULT_TSP
+    dist: np.ndarray, *, seed: int = 0, runs: int = LKH_RUNS, tsp: str = DEFAULT_TSP, max_trials: int | None = None
 ) -> np.ndarray:
     """A closed tour over an ``(N + 1, N + 1)`` cost matrix whose node 0 is home, by the ``tsp`` backend.
 
     Costs (any unit) are scaled to integers by :func:`~armtable.planners.ordering.tsp.solve_tsp`;
-    ``runs`` is LKH's RUNS (independent restarts, the best kept). The matrix may be asymmetric.
+    ``runs`` is LKH's RUNS (independent restarts, the best kept), ``max_trials`` its MAX_TRIALS per
+    run (None: LKH's default; LKH only). The matrix may be asymmetric.
     Returns the goal order (node ``k`` is goal ``k - 1``), a permutation of ``range(N)``.
     """
     dist = np.asarray(dist, dtype=float)
     if dist.ndim != 2 or dist.shape[0] != dist.shape[1] or not np.all(np.isfinite(dist)):
         raise ValueError(f"dist must be a finite square matrix, got shape {dist.shape}")
-    tour = solve_tsp(dist, backend=tsp, seed=seed, runs=runs)
+    tour = solve_tsp(dist, backend=tsp, seed=seed, runs=runs, max_trials=max_trials)
     return tour[1:] - 1
 
 

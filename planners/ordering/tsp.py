@@ -71,6 +71,7 @@ def solve_tsp(
     runs: int = LKH_RUNS,
     solution_limit: int | None = None,
     time_limit: float | None = None,
+    max_trials: int | None = None,
 ) -> np.ndarray:
     """A near-optimal closed tour, or open path with fixed end points, over every node of ``matrix``.
 
@@ -90,6 +91,8 @@ def solve_tsp(
             with no time limit, is what makes OR-Tools deterministic.
         time_limit: OR-Tools only: also stop its search after this many seconds (None: none);
             a run that reaches it can differ from the next.
+        max_trials: LKH only: its MAX_TRIALS per run, >= 1 (None: LKH's default, the node count);
+            with ``backend="ortools"`` it must be None.
 
     Returns:
         int64 permutation of ``range(M)``: a closed tour starting at node 0 (its return to node
@@ -104,6 +107,8 @@ def solve_tsp(
     if not np.all(np.isfinite(dist)) or np.any(dist < 0):
         raise ValueError("matrix must hold finite, non-negative costs")
     seed = as_seed(seed)
+    if max_trials is not None and (backend != "lkh" or not max_trials >= 1):
+        raise ValueError(f"max_trials is LKH's MAX_TRIALS (>= 1, backend 'lkh'), got {max_trials} with {backend!r}")
     m = dist.shape[0]
     if fixed_ends is None:
         first = last = 0
@@ -126,7 +131,7 @@ def solve_tsp(
     if backend == "lkh":
         from armtable.planners.ordering.lkh import lkh_route
 
-        nodes = lkh_route(weights, first, last, seed=seed, runs=runs)
+        nodes = lkh_route(weights, first, last, seed=seed, runs=runs, max_trials=max_trials)
     else:
         from armtable.planners.ordering.ortools_tsp import ortools_route
 

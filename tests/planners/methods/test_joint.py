@@ -277,4 +277,42 @@ def test_cli_workers_flag_is_checked(tmp_path, capsys):
     assert "--workers" in capsys.readouterr().err
     assert main(["solve", "obj1", "--method", "joint", "--workers", "0", "--out", str(out)]) == 2  # below its range
     assert "--workers" in capsys.readouterr().err
+    assert main(["solve", "obj1", "--method", "gm", "--tour-trials", "5", "--out", str(out)]) == 2
+    assert "--tour-trials" in capsys.readouterr().err
+    ortools = ["--tsp", "ortools"]
+    assert main(["solve", "obj1", "--method", "joint", "--tour-trials", "5", *ortools, "--out", str(out)]) == 2
+    assert "tour_trials" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_tour_trials_option_is_checked():
+    for bad in (0, -2, True, 2.5):
+        with pytest.raises(ValueError, match="tour_trials must be None or an integer >= 1"):
+            JointOptions(tour_trials=bad)
+    with pytest.raises(ValueError, match="needs tsp 'lkh'"):
+        JointOptions(tour_trials=10, tsp="ortools")
+    from armtable.planners.ordering import solve_tsp
+
+    with pytest.raises(ValueError, match="MAX_TRIALS"):
+        solve_tsp(np.ones((5, 5)), backend="ortools", max_trials=3)
+
+
+def test_tour_trials_reach_lkh_in_the_configuration_tours_only(inst, monkeypatch):
+    import armtable.planners.ordering.lkh_problem as lkh_problem
+
+    real, seen = lkh_problem.solve_lkh_problem, []
+
+    def spy(weights, **kwargs):
+        seen.append((len(weights), kwargs.get("max_trials")))
+        return real(weights, **kwargs)
+
+    monkeypatch.setattr(lkh_problem, "solve_lkh_problem", spy)
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=3, tour_trials=2)
+    sol = JointOptimizer(inst, opts).solve()
+    tours = [trials for n, trials in seen if n == inst.n_goals + 1]  # home and every goal
+    assert tours[0] is None  # the matrix start's tour, on the cheapest-move matrix: LKH's default
+    assert len(tours) > 1 and set(tours[1:]) == {2}  # the configuration tours
+    assert {trials for n, trials in seen if n != inst.n_goals + 1} <= {None}  # cluster paths: LKH's default
+    assert sol.settings["tour_trials"] == 2
+    assert sol.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in sol.order]))
+    assert verify_solution(inst, sol.to_dict()).valid
