@@ -113,9 +113,10 @@ class JointOptions:
         :mod:`armtable.planners.methods.joint_pool`; each kick then draws from its own seed, so
         the result differs from the sequential search's, and is the same for the same workers).
     tour_trials : LKH's MAX_TRIALS in each configuration tour (None: LKH's default, the tour's node
-        count, N + 1; ``tsp="lkh"`` only). Fewer trials make a tour cheaper and its proposal rougher:
-        10 gave 0.84 % lower T at 60 s on obj4..obj6, seeds 0 and 1, in a first trial (the
-        closing note of 0.8.0); it is not the default until the published runs are redone with it.
+        count, N + 1; ``tsp="lkh"`` only). Fewer trials make a tour cheaper and its proposal rougher.
+        10 is a candidate default: at 60 s on obj4..obj6 (seed 0,
+        ``docs/results/beyond/joint_tour_trials.md``) it made 1.01x to 1.11x the kicks and ended
+        -0.2 % to +0.1 % from the default; it needs runs over seeds before it can become one.
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
     time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
