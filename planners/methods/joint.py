@@ -155,7 +155,7 @@ class JointOptions:
             raise ValueError(f"start_time_limit must be > 0 s, got {self.start_time_limit}")
         if self.start_order is not None:
             order = tuple(self.start_order)
-            if not all(isinstance(i, int | np.integer) and not isinstance(i, bool) for i in order):
+            if not all(_is_integer(i) for i in order):
                 raise ValueError("start_order must hold goal indices (integers)")
             if sorted(order) != list(range(len(order))):
                 raise ValueError("start_order must be a permutation of the goal indices 0..N-1")
@@ -172,15 +172,18 @@ class JointOptions:
             raise ValueError(f"kick must be one of {list(KICKS)}, got {self.kick!r}")
         if not (isinstance(self.kick_span, int | np.integer) and self.kick_span >= 4):
             raise ValueError(f"kick_span must be an integer >= 4 positions, got {self.kick_span!r}")
-        integer = isinstance(self.workers, int | np.integer) and not isinstance(self.workers, bool)
-        if not (integer and self.workers >= 1):
+        if not (_is_integer(self.workers) and self.workers >= 1):
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
         if self.tour_trials is not None:
-            integer = isinstance(self.tour_trials, int | np.integer) and not isinstance(self.tour_trials, bool)
-            if not (integer and self.tour_trials >= 1):
+            if not (_is_integer(self.tour_trials) and self.tour_trials >= 1):
                 raise ValueError(f"tour_trials must be None or an integer >= 1, got {self.tour_trials!r}")
             if self.tsp != "lkh":
                 raise ValueError(f"tour_trials is LKH's MAX_TRIALS: it needs tsp 'lkh', not {self.tsp!r}")
+
+
+def _is_integer(value: object) -> bool:
+    """An int or numpy integer, not a bool (``True`` is not a count of anything)."""
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
 
 
 class OrderTables:
