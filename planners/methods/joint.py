@@ -34,9 +34,10 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    cheaper to take to a local optimum (a 60-s run makes about 1.3x the kicks), but no better on
    average (``benchmarks/joint_kicks.py``). The time limit or Ctrl-C inside a local search
    keeps the best order that search had reached. ``workers=K`` (K > 1) works the kicks in rounds
-   of K from the same incumbent, one in this process and K - 1 in worker processes
-   (:mod:`armtable.planners.methods.joint_pool`), keeping the round's best: about K times the
-   kicks on K free cores.
+   of ``ROUND_KICKS * K`` from the same incumbent, in this process and K - 1 worker processes
+   (:mod:`armtable.planners.methods.joint_pool`), keeping the round's best: more kicks where
+   cores are spare (with K = 2 on this project's 2 cores, 1.0x to 2.5x the kicks and no better
+   T, ``docs/results/beyond/joint_workers.md``).
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
 (cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
