@@ -454,7 +454,6 @@ class JointOptimizer:
                 outcome.order, outcome.result = self._reached[1], self._reached[2]
         outcome.counts = {k: v - before[k] for k, v in self.counts.items()}
         outcome.checks = self.graph.checks - checks
-        outcome.seconds = time.perf_counter() + seconds - self._deadline
         return outcome
 
     def _pipeline_start(self) -> Solution:

@@ -51,7 +51,7 @@ class KickOutcome:
 
     ``counts``: the work it did, by the keys of ``JointOptimizer.counts``; ``checks``: the move
     checks it ran; ``time_up``: the time limit stopped it (then ``order`` is the best its local
-    search had reached); ``in_pool``: a worker process worked it; ``seconds``: how long it took.
+    search had reached); ``in_pool``: a worker process worked it.
     """
 
     order: list[int] | None
@@ -60,7 +60,6 @@ class KickOutcome:
     checks: int = 0
     time_up: bool = False
     in_pool: bool = False
-    seconds: float = 0.0
 
 
 #: The worker process's optimiser, built by :func:`_start_worker`.
