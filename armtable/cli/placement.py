@@ -48,7 +48,6 @@ def _method_fields(args: argparse.Namespace) -> dict:
     for name in plan._METHOD_FIELDS:  # flags that place-base does not take are left unset
         if not hasattr(flags, name):
             setattr(flags, name, None)
-    flags.workers = None  # place-base's --workers is its parallel evaluations, not joint's kick workers
     options = plan._solve_options(flags)
     defaults = type(options)(**({"method": args.method} if hasattr(options, "method") else {}))
     return {f.name: getattr(options, f.name) for f in dataclasses.fields(options)
@@ -74,7 +73,7 @@ def _cmd_place_base(args: argparse.Namespace) -> int:
     if problem is not None:
         raise InputError(_WHERE, "--x/--y", f"no reachable base: {problem}")
     settings = PlacementSettings(instance, x, y, yaw, args.method, options, args.seed, args.popsize, args.home)
-    backend = make_backend(args.backend, args.workers)
+    backend = make_backend(args.backend, args.eval_workers)
     run = PlacementRun(settings, out, backend, budget=args.budget, time_limit=args.time_limit,
                        progress=None if args.quiet else stderr_progress)  # fmt: skip
     start = run.settings.start_point()
@@ -122,7 +121,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True), required=True,
                    help="seconds for the whole search (checked between evaluations)")
     p.add_argument("--out", required=True, help="output folder; rerun with the same arguments to resume")
-    p.add_argument("--workers", type=integer(1, 1024), default=1, help="parallel evaluations (default 1)")
+    # dest: not ``workers``, which solve's option builder would read as joint's kick workers
+    p.add_argument("--workers", dest="eval_workers", type=integer(1, 1024), default=1,
+                   help="parallel evaluations (default 1)")
     p.add_argument("--backend", choices=["local", "ray"], default="local",
                    help="local worker processes (default) or Ray ($ARMTABLE_RAY_ADDRESS, else a local Ray)")
     p.add_argument("--seed", type=integer(0, MAX_SEED), default=0,
