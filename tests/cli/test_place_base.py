@@ -105,7 +105,7 @@ def test_a_killed_run_resumes_with_only_the_missing_evaluations(tiny, first_run,
 def test_same_seed_same_result_other_seed_other_bases(tiny, first_run, tmp_path):
     columns = ("x_m", "y_m", "yaw_rad", "objective", "status")
     again, other = tmp_path / "again", tmp_path / "other"
-    assert main(_args(tiny, again)) == 0
+    assert main(_args(tiny, again, "--workers", "2")) == 0  # the same bases, evaluated two at a time
     assert main(_args(tiny, other, seed=1)) == 0
     pick = lambda out: [tuple(r[c] for c in columns) for r in _rows(out)]  # noqa: E731
     assert sorted(pick(again)) == sorted(pick(first_run))
