@@ -56,6 +56,41 @@ def record_moves(object_name: str, method: str, collision: str = "sampled") -> t
     return solver, batches
 
 
+def record_env_moves(env_id: str, object_name: str, steps: int, seed: int = 0, collision: str = "certified") -> Batches:
+    """Every batch ``(q_a, q_b)`` ``(M, 7)`` that ``steps`` random masked steps of ``env_id`` on one object checked.
+
+    The env (e.g. ``armtable/GoalOrdering-v1``) draws only ``object_name``; actions are uniform among
+    the allowed ones (numpy Generator seeded with ``seed``), resets included.
+    """
+    import gymnasium as gym
+
+    import armtable.envs  # noqa: F401  (registers the ids)
+    from armtable.envs.generator import FixedInstanceGenerator
+    from armtable.planners.search.graph import SearchGraph
+
+    batches: Batches = []
+    original = SearchGraph._collide
+
+    def recording(graph: SearchGraph, q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
+        batches.append((np.array(q_a, dtype=float), np.array(q_b, dtype=float)))
+        return original(graph, q_a, q_b)
+
+    rng = np.random.default_rng(seed)
+    SearchGraph._collide = recording  # type: ignore[method-assign]
+    try:
+        env = gym.make(env_id, generator=FixedInstanceGenerator([paper_instance(object_name)]), collision=collision)
+        _, info = env.reset(seed=seed)
+        for _ in range(steps):
+            mask = info["action_mask"].astype(bool)
+            action = int(rng.choice(np.flatnonzero(mask))) if mask.any() else 0
+            _, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                _, info = env.reset()
+    finally:
+        SearchGraph._collide = original  # type: ignore[method-assign]
+    return batches
+
+
 def limit(batches: Batches, max_moves: int) -> Batches:
     """The first batches, cut so that they hold at most ``max_moves`` moves in all."""
     out, total = [], 0

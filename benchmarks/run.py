@@ -15,8 +15,9 @@ ratios, not seconds):
 - ``scaling``: DM calc time for N = 25, 50, 75, 150, 300 goals (random objects), fitted exponent.
 - ``pipelines``: the whole ``dm`` and ``rs_dm1`` pipelines (outer loop to convergence) on obj1..obj6.
 - ``envs``: steps per second of the Gymnasium environments.
-- ``moves``: the certified move check against the 1-degree sampler on the moves DM (obj3) and GM
-  (obj5) checked, moves per second (``benchmarks/certified.py``).
+- ``moves``: the certified move check against the 1-degree sampler on the moves that DM (obj3) and
+  GM (obj5) checked and that random masked play of both envs checked (GoalOrdering-v1 on obj3,
+  TableAngle-v1 on obj5), one numba thread, moves per second (``benchmarks/certified.py``).
 - ``modes``: certified against sampled moves, the same run: T and calc time of every Table II
   pipeline and ``joint`` (20 kicks) on obj1..obj6, and both envs' steps per second.
 - ``verify``: not a timing: every emitter of solutions (each registry method, capped; both envs
@@ -345,25 +346,42 @@ def _ppo_rates(timesteps: int) -> dict[str, float]:
 
 
 def bench_moves(args: argparse.Namespace, report: Callable[..., None]) -> dict[str, Any]:
-    from certified import best_time, limit, record_moves  # benchmarks/certified.py
+    """Moves/s of the certified check against the 1-degree sampler, one numba thread, on recorded moves.
+
+    The moves as checked, batch by batch: DM's search of obj3's reference order, GM's of obj5's
+    (both recorded in the sampled mode, as before), and random masked play of GoalOrdering-v1
+    on obj3 and TableAngle-v1 on obj5 (the envs' default, certified; TableAngle checks one move
+    a step).
+    """
+    import numba
+    from certified import best_time, limit, record_env_moves, record_moves  # benchmarks/certified.py
 
     from armtable.planners.cell.certified import certified_moves_collide
     from armtable.planners.cell.collision import CellBoxes, moves_collide
 
-    out = {}
+    numba.set_num_threads(1)
+    sets = []
     for name, method in (("obj3", "dm"), ("obj5", "gm")):
         solver, batches = record_moves(name, method, collision="sampled")
+        sets.append((f"{name}_{method}", f"{name} {method}", solver.instance.cell, batches))
+    for env, name, steps in (("GoalOrdering-v1", "obj3", 400), ("TableAngle-v1", "obj5", 3000)):
+        batches = record_env_moves(f"armtable/{env}", name, steps // 10 if args.quick else steps, seed=0)
+        sets.append((f"{name}_{env}", f"{name} {env}", paper_instance(name).cell, batches))
+    out = {}
+    for key, label, cell, batches in sets:
         batches = limit(batches, 5_000 if args.quick else 100_000)
-        cell = solver.instance.cell
         boxes = CellBoxes.of(cell)
         n = sum(len(a) for a, _ in batches)
         sampled = functools.partial(moves_collide, cell, boxes=boxes)
         certified = functools.partial(certified_moves_collide, cell, boxes=boxes)
         for check in (sampled, certified):
             check(*batches[0])
-        t_s, t_c = best_time(sampled, batches, args.repeats), best_time(certified, batches, args.repeats)
-        report(f"moves {name} {method} ({n})", n / t_c, n / t_s, "1-degree sampler, moves/s")
-        out[f"{name}_{method}"] = {"moves": n, "sampled_moves_per_s": n / t_s, "certified_moves_per_s": n / t_c}
+        # Interleaved passes, the best of each: a shared machine's load then weighs on both alike.
+        passes = [(best_time(sampled, batches, 1), best_time(certified, batches, 1)) for _ in range(args.repeats)]
+        t_s, t_c = min(p[0] for p in passes), min(p[1] for p in passes)
+        report(f"moves {label} ({n})", n / t_c, n / t_s, "1-degree sampler, moves/s")
+        out[key] = {"moves": n, "batches": len(batches), "sampled_moves_per_s": n / t_s,
+                    "certified_moves_per_s": n / t_c, "ratio": t_s / t_c}  # fmt: skip
     return out
 
 

@@ -30,7 +30,7 @@ checking for single and multiple articulated robots in complex environments", IE
   table frame, the positioner's axes being the first joints of the chain: table axis, then the
   tilt axis, whose distance from a point grows with the arm and, for the table axis, with the
   tilt by at most :func:`tilt_reach` per radian), plus the most they can grow (see
-  :func:`armtable.planners.cell.certified_kernel._pose`); it holds for ``tilt`` and ``positioner``
+  :func:`armtable.planners.cell.certified_kernel._certified_moves_py`); it holds for ``tilt`` and ``positioner``
   boxes too, whose frames need only part of that chain;
 - *advancement*: the ball ``|s' - s| <= r`` around an examined ``s`` is certified when no pair can
   approach by more than ``d - m - tol / 2`` within it (``r = (d - m - tol / 2) / V`` with the
@@ -237,7 +237,7 @@ def motion_bound(
 
 
 def _geometry(cell: Cell, boxes: CellBoxes, margin: float) -> tuple:
-    """The kernel's geometry tuple (see :func:`armtable.planners.cell.certified_kernel._evaluate`)."""
+    """The kernel's geometry tuple (see :func:`armtable.planners.cell.certified_kernel._certified_moves_py`)."""
     opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, tab_c, tab_h, top, _, tab_link, n_pos, tilt_h, fast = (
         boxes.kernel_args(cell)
     )

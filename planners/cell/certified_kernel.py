@@ -18,7 +18,7 @@ same helpers), the table side :func:`armtable.planners.cell.collision_kernel.pla
 cell's fast path is today's arithmetic, so its verdicts are unchanged). Configurations are
 ``(P + 6,)``, the positioner first. The local bound works in the table frame, the positioner's
 axes being the first joints of the chain table -> (table axis) -> (tilt axis) -> world -> arm
-(see :func:`_pose`); it is valid for boxes on the ``tilt`` and ``positioner`` links too, whose
+(see :func:`_certified_moves_py`); it is valid for boxes on the ``tilt`` and ``positioner`` links too, whose
 frames need only a part of that chain. Units: metres, radians.
 """
 
@@ -102,27 +102,29 @@ def _link_frames(q, n_pos, opw, offsets, Rl, pl, t):
 
 
 @njit(cache=True, inline="always")
-def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
+def _gap(ca, ia, Ra, ha, cb, ib, Rb, jb, hb, enough, R, AbsR):
     """Largest separating-axis gap (m) of two boxes over the 15 unit axes: a distance lower bound.
 
-    Boxes: centres (3,), rotations (3, 3) (columns = axes), half sizes (3,). Stops as soon as a
+    Box a: centre ``ca[ia]``, rotation ``Ra[ia]`` (columns = axes), half sizes ``ha[ia]``; box b:
+    ``cb[ib]``, ``Rb[jb]``, ``hb[ib]`` (indices into batches, not views: a view costs the kernel a
+    reference count on every call, see :func:`_certified_moves_py`). Stops as soon as a
     gap reaches ``enough``. Non-positive when no axis separates them (they overlap; the value is
     then not the largest negative gap, cross axes that do not separate being skipped). ``R`` and
     ``AbsR`` (3, 3) are scratch buffers.
     """
     for i in range(3):
         for j in range(3):
-            R[i, j] = Ra[0, i] * Rb[0, j] + Ra[1, i] * Rb[1, j] + Ra[2, i] * Rb[2, j]
+            R[i, j] = Ra[ia, 0, i] * Rb[jb, 0, j] + Ra[ia, 1, i] * Rb[jb, 1, j] + Ra[ia, 2, i] * Rb[jb, 2, j]
             AbsR[i, j] = abs(R[i, j])
-    d0, d1, d2 = cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]
-    t0 = Ra[0, 0] * d0 + Ra[1, 0] * d1 + Ra[2, 0] * d2
-    t1 = Ra[0, 1] * d0 + Ra[1, 1] * d1 + Ra[2, 1] * d2
-    t2 = Ra[0, 2] * d0 + Ra[1, 2] * d1 + Ra[2, 2] * d2
+    d0, d1, d2 = cb[ib, 0] - ca[ia, 0], cb[ib, 1] - ca[ia, 1], cb[ib, 2] - ca[ia, 2]
+    t0 = Ra[ia, 0, 0] * d0 + Ra[ia, 1, 0] * d1 + Ra[ia, 2, 0] * d2
+    t1 = Ra[ia, 0, 1] * d0 + Ra[ia, 1, 1] * d1 + Ra[ia, 2, 1] * d2
+    t2 = Ra[ia, 0, 2] * d0 + Ra[ia, 1, 2] * d1 + Ra[ia, 2, 2] * d2
     best = -np.inf
     # Face normals of a.
     for i in range(3):
         ti = t0 if i == 0 else (t1 if i == 1 else t2)
-        g = abs(ti) - ha[i] - (AbsR[i, 0] * hb[0] + AbsR[i, 1] * hb[1] + AbsR[i, 2] * hb[2])
+        g = abs(ti) - ha[ia, i] - (AbsR[i, 0] * hb[ib, 0] + AbsR[i, 1] * hb[ib, 1] + AbsR[i, 2] * hb[ib, 2])
         if g > best:
             best = g
             if best >= enough:
@@ -130,7 +132,7 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
     # Face normals of b.
     for j in range(3):
         g = abs(t0 * R[0, j] + t1 * R[1, j] + t2 * R[2, j])
-        g -= AbsR[0, j] * ha[0] + AbsR[1, j] * ha[1] + AbsR[2, j] * ha[2] + hb[j]
+        g -= AbsR[0, j] * ha[ia, 0] + AbsR[1, j] * ha[ia, 1] + AbsR[2, j] * ha[ia, 2] + hb[ib, j]
         if g > best:
             best = g
             if best >= enough:
@@ -147,8 +149,8 @@ def _gap(ca, Ra, ha, cb, Rb, hb, enough, R, AbsR):
                 continue
             j1 = (j + 1) % 3
             j2 = (j + 2) % 3
-            ra = ha[i1] * AbsR[i2, j] + ha[i2] * AbsR[i1, j]
-            rb = hb[j1] * AbsR[i, j2] + hb[j2] * AbsR[i, j1]
+            ra = ha[ia, i1] * AbsR[i2, j] + ha[ia, i2] * AbsR[i1, j]
+            rb = hb[ib, j1] * AbsR[i, j2] + hb[ib, j2] * AbsR[i, j1]
             g = abs(ti2 * R[i1, j] - ti1 * R[i2, j]) - ra - rb
             if g <= 0.0:
                 continue  # no separation: a bound <= 0 is all it could give
@@ -169,7 +171,7 @@ def pair_gaps_kernel(ca, Ra, ha, cb, Rb, hb):
     R = np.empty((3, 3))
     AbsR = np.empty((3, 3))
     for i in range(ca.shape[0]):
-        out[i] = _gap(ca[i], Ra[i], ha[i], cb[i], Rb[i], hb[i], np.inf, R, AbsR)
+        out[i] = _gap(ca, i, Ra, ha, cb, i, Rb, i, hb, np.inf, R, AbsR)
     return out
 
 
@@ -202,126 +204,6 @@ def _scratch(n_arm, n_tab, n_joints):
     )
 
 
-@njit(cache=True, inline="always")
-def _evaluate(s, qa, qb, geo, motion, tol, fraction, cap, report, work):
-    """Certify a ball ``|s' - s| <= r`` of the move ``qa -> qb`` (P + 6,) around ``s``.
-
-    ``motion``: the move's bounds of :func:`_motion` and the arm's lever arms (Ba, 7). Returns
-    ``(r, e_min, e_ball)``: the radius (at most ``cap``; -1 if a pair's clearance above its
-    margin is at most ``tol``), and with ``report`` the smallest clearance lower bound above the
-    margin at ``s`` and the smallest over the ball (m; else inf). A pair is first bounded cheaply,
-    by the distance from the arm box's centre to the table-side box (axis-aligned in the table
-    frame; general path: in its link's frame) less the arm box's half diagonal; the separating-axis
-    bound only where that does not cover the current radius. A pair may approach within ``r`` by
-    the smaller of ``speed * r`` (global levers, world frame) and, where ``local``, ``a1 r + a2 r^2 / 2``
-    (local levers, table frame, see :func:`_pose`).
-    """
-    opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo[:12]
-    tab_link, n_pos, tilt_h, fast, local = geo[12:17]
-    Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv = work[:12]
-    pd, order, posed, cb, a1, Rf, pf = work[14], work[15], work[16], work[17], work[18], work[19], work[20]
-    speed, dq, a2, lever = motion
-    for k in range(qa.shape[0]):
-        q[k] = qa[k] + s * (qb[k] - qa[k])
-    _link_frames(q, n_pos, opw, offsets, Rl, pl, t)
-    if fast:
-        ct, st = place_table(q[0], tab_c, top, Rt[0], tc)
-    else:
-        ct, st = _place_frames(q, n_pos, tab_link, tab_c, top, tilt_h, Rf, pf, Rt, tc)
-    n_tab = tab_c.shape[0]
-    half_tol = 0.5 * tol
-    n_pairs = link_idx.shape[0] * n_tab
-    rho_max = -np.inf  # largest arm_rho + margin over the arm boxes
-    v_max = -np.inf  # largest pair speed
-    # Pass 1: box centres, cheap bounds (squared centre-to-box distances), pairs by that distance.
-    for m in range(link_idx.shape[0]):
-        k = link_idx[m]
-        # Centre in the base, then the world (the same operations as _matvec plus the origin).
-        v0, v1, v2 = arm_c[m, 0], arm_c[m, 1], arm_c[m, 2]
-        x = Rl[k, 0, 0] * v0 + Rl[k, 0, 1] * v1 + Rl[k, 0, 2] * v2 + pl[k, 0]
-        y = Rl[k, 1, 0] * v0 + Rl[k, 1, 1] * v1 + Rl[k, 1, 2] * v2 + pl[k, 1]
-        z = Rl[k, 2, 0] * v0 + Rl[k, 2, 1] * v1 + Rl[k, 2, 2] * v2 + pl[k, 2]
-        cb[m, 0], cb[m, 1], cb[m, 2] = x, y, z
-        wx = Rwb[0, 0] * x + Rwb[0, 1] * y + Rwb[0, 2] * z + pwb[0]
-        wy = Rwb[1, 0] * x + Rwb[1, 1] * y + Rwb[1, 2] * z + pwb[1]
-        wz = Rwb[2, 0] * x + Rwb[2, 1] * y + Rwb[2, 2] * z + pwb[2]
-        ac[m, 0], ac[m, 1], ac[m, 2] = wx, wy, wz
-        px, py, pz = 0.0, 0.0, 0.0
-        if fast:  # every table-side box is axis-aligned in the table frame
-            px, py, pz = ct * wx + st * wy, -st * wx + ct * wy, wz - top
-        posed[m] = False
-        a1[m] = np.inf
-        rm = arm_rho[m] + margin[m]
-        if rm > rho_max:
-            rho_max = rm
-        for n in range(n_tab):
-            p = m * n_tab + n
-            if not fast:  # the centre in the frame of box n's link, where the box is axis-aligned
-                px, py, pz = _in_frame(Rf, pf, tab_link[n], wx, wy, wz)
-            gx = max(abs(px - tab_c[n, 0]) - tab_h[n, 0], 0.0)
-            gy = max(abs(py - tab_c[n, 1]) - tab_h[n, 1], 0.0)
-            gz = max(abs(pz - tab_c[n, 2]) - tab_h[n, 2], 0.0)
-            d2 = gx * gx + gy * gy + gz * gz
-            if d2 == 0.0:  # the arm box's centre is inside the table-side box
-                return -1.0, -margin[m], -margin[m]
-            pd[p] = d2
-            v = speed[m, n]
-            pv[p] = v
-            if v > v_max:
-                v_max = v
-            i = p
-            while i > 0 and pd[order[i - 1]] > d2:
-                order[i] = order[i - 1]
-                i -= 1
-            order[i] = p
-    # Pass 2: nearest pairs first, the separating-axis bound where the cheap one does not cover r.
-    r = cap
-    for i in range(n_pairs):
-        p = order[i]
-        # Every pair from here on is at least this far: when even the largest reach any of them
-        # could have (rounding is monotone) does not get there, none is examined nor posed.
-        far = rho_max + max(tol, half_tol + v_max * r / fraction)
-        if pd[p] >= far * far:
-            if report:
-                for j in range(i, n_pairs):
-                    p = order[j]
-                    m = p // n_tab
-                    pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
-            break
-        m, n = p // n_tab, p % n_tab
-        v = pv[p]
-        reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
-        if pd[p] < reach * reach and not posed[m]:
-            _pose(m, link_idx[m], Rwb, Rl, pl, ac, cb, arm_rho[m], dq, lever, Rw, a1, local, n_pos, tilt_h, Rf)
-            posed[m] = True
-        dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r)  # how far the pair may approach within r
-        need = max(tol, half_tol + dist / fraction)
-        reach = arm_rho[m] + margin[m] + need
-        if pd[p] >= reach * reach:  # the cheap bound covers the radius
-            if report:
-                pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
-            continue
-        e = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
-        g = _gap(ac[m], Rw[m], arm_h[m], tc[n], Rt[0] if fast else Rt[n], tab_h[n], need + margin[m], Rsat, AbsR)
-        g -= margin[m]
-        if g > e:
-            e = g
-        if e <= tol:
-            return -1.0, e, e
-        if e < need:
-            c = fraction * (e - half_tol)
-            r = max(c / v, 2.0 * c / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c)))
-        pe[p] = e
-    e_min = np.inf
-    e_ball = np.inf
-    if report:
-        for p in range(n_pairs):
-            m = p // n_tab
-            e_min = min(e_min, pe[p])
-            e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r))
-    return r, e_min, e_ball
-
-
 @njit(cache=True)
 def _in_frame(Rf, pf, f, wx, wy, wz):
     """World point ``(wx, wy, wz)`` in frame ``f`` of ``Rf`` (4, 3, 3), ``pf`` (4, 3): ``Rf[f]^T (w - pf[f])``."""
@@ -331,47 +213,6 @@ def _in_frame(Rf, pf, f, wx, wy, wz):
         Rf[f, 0, 1] * ex + Rf[f, 1, 1] * ey + Rf[f, 2, 1] * ez,
         Rf[f, 0, 2] * ex + Rf[f, 1, 2] * ey + Rf[f, 2, 2] * ez,
     )
-
-
-@njit(cache=True, inline="always")
-def _pose(m, k, Rwb, Rl, pl, ac, cb, rho, dq, lever, Rw, a1, local, n_pos, tilt_h, Rf):
-    """Rotation ``Rw[m]`` of arm box ``m`` (on link ``k``) in the world, and its local speed ``a1[m]``.
-
-    ``a1[m]`` (m per unit s): ``sum_i |dq_i| L_i`` where ``L_i`` bounds, at this configuration,
-    the distance of the box's points from the axis of joint i (the table axis for the rotary
-    cell's i = 0: the motion relative to the table): centre distance plus half diagonal, at most
-    the global lever. On a tilt-rotate cell the positioner terms are ``|d theta| (d_z + rho) +
-    |d alpha| (d_tilt + rho)``: the velocity of an arm point relative to the table frame is its
-    world velocity less the table frame's, ``alpha' e_y x (w - a_tilt) + theta' u_z x (w -
-    a_table)``, so at most ``|v_w| + |alpha'| d_tilt + |theta'| d_z`` (``d_tilt``, ``d_z``: the
-    point's distances from the tilt axis, fixed in the world, and the table axis, turned by the
-    tilt; ``Rf[2]`` holds the table frame). Relative to the ``tilt`` or ``positioner`` frames the
-    motion drops terms of this sum, so the bound holds for their boxes too. Within ``|s' - s| <= r``
-    the box's points move relative to the table by at most ``a1 r + a2 r^2 / 2`` (``a2``: the growth
-    of those distances, see :func:`_motion`). ``local`` False: no local bound, ``a1[m]`` stays inf.
-    """
-    Rk = Rl[k]
-    for i in range(3):
-        for j in range(3):
-            Rw[m, i, j] = Rwb[i, 0] * Rk[0, j] + Rwb[i, 1] * Rk[1, j] + Rwb[i, 2] * Rk[2, j]
-    if not local:
-        return
-    if n_pos == 2:
-        sa, ca = Rf[2, 0, 2], Rf[2, 2, 2]  # the table axis (sin alpha, 0, cos alpha) through (0, 0, h)
-        ex, ey, ez = ac[m, 0], ac[m, 1], ac[m, 2] - tilt_h
-        along = ex * sa + ez * ca
-        d_z = np.sqrt(max(ex * ex + ey * ey + ez * ez - along * along, 0.0))
-        speed = dq[0] * (np.sqrt(ex * ex + ez * ez) + rho) + dq[1] * (d_z + rho)
-    else:
-        speed = dq[0] * (np.sqrt(ac[m, 0] * ac[m, 0] + ac[m, 1] * ac[m, 1]) + rho)
-    for i in range(1, min(k, 6) + 1):
-        col = 2 if (i == 1 or i == 4 or i == 6) else 1  # joint axes: z, y, y, z, y, z
-        ux, uy, uz = Rl[i, 0, col], Rl[i, 1, col], Rl[i, 2, col]
-        dx, dy, dz = cb[m, 0] - pl[i, 0], cb[m, 1] - pl[i, 1], cb[m, 2] - pl[i, 2]
-        along = dx * ux + dy * uy + dz * uz
-        off = np.sqrt(max(dx * dx + dy * dy + dz * dz - along * along, 0.0))
-        speed += dq[i + n_pos - 1] * min(off + rho, lever[m, i + n_pos - 1])
-    a1[m] = speed
 
 
 @njit(cache=True)
@@ -408,44 +249,6 @@ def _motion(qa, qb, arm_lever, tab_lever, tilt_reach, n_pos, speed, dq, a2):
             speed[m, n] = arm + table + 1e-12
 
 
-@njit(cache=True)
-def _certify(qa, qb, geo, motion, tol, fraction, report, work):
-    """Certified verdict of one move: ``(free, e_min, e_cert, evaluations)``.
-
-    ``e_min``: smallest clearance lower bound above the margin at the configurations examined;
-    ``e_cert``: a lower bound on it over the whole segment (free moves: at least ``tol / 2``).
-    """
-    lo_q, hi_q = work[12], work[13]
-    head, size = 0, 1
-    lo_q[0], hi_q[0] = 0.0, 1.0
-    e_min, e_cert = np.inf, np.inf
-    evals = 0
-    while size > 0:
-        if size < QUEUE // 2:  # breadth first: pop the oldest interval
-            slot = head
-            head = (head + 1) % QUEUE
-        else:  # depth first: pop the newest
-            slot = (head + size - 1) % QUEUE
-        size -= 1
-        lo, hi = lo_q[slot], hi_q[slot]
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        r, e, e_ball = _evaluate(mid, qa, qb, geo, motion, tol, fraction, half, report, work)
-        evals += 1
-        e_min = min(e_min, e)
-        if r < 0.0:
-            return False, e_min, min(e_cert, e), evals
-        e_cert = min(e_cert, e_ball)
-        if r < half:
-            if size + 2 > QUEUE:  # cannot happen for sane tolerances; stay conservative
-                return False, e_min, -np.inf, evals
-            tail = (head + size) % QUEUE
-            lo_q[tail], hi_q[tail] = lo, mid - r
-            tail = (tail + 1) % QUEUE
-            lo_q[tail], hi_q[tail] = mid + r, hi
-            size += 2
-    return True, e_min, e_cert, evals
-
-
 def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report, n_chunks):
     """Certified verdicts of moves ``qa[m] -> qb[m]`` (M, P + 6).
 
@@ -453,10 +256,46 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report
     :func:`armtable.planners.cell.certified.lever_arms`). The moves are worked in at most
     ``n_chunks`` chunks, one set of work buffers each (1 on the calling thread: small batches
     then pay for one set). Returns ``free`` (M,) bool, ``e_min`` (M,), ``e_cert`` (M,) metres
-    (inf unless ``report``) and ``evaluations`` (M,) int64.
+    (``e_min``: the smallest clearance lower bound above the margin at the configurations
+    examined; ``e_cert``: a lower bound on it over the whole segment, at least ``tol / 2`` on free
+    moves; both inf unless ``report``) and ``evaluations`` (M,) int64.
+
+    One move: intervals of ``s`` are popped from a queue (breadth first while it is short, then
+    depth first) and each is certified from its midpoint (see the module docstring); the parts
+    left uncovered are queued. One evaluation, at ``s``: the configuration's link frames and
+    table-side boxes; pass 1, per pair a cheap bound (the distance from the arm box's centre to
+    the table-side box, axis-aligned in the table frame, general path: in its link's frame, less
+    the arm box's half diagonal) and the pairs by it; pass 2, nearest pairs first, the
+    separating-axis bound where the cheap one does not cover the current radius. A pair may
+    approach within ``r`` by the smaller of ``speed * r`` (global levers, world frame) and, where
+    ``local``, ``a1 r + a2 r^2 / 2`` (local levers, table frame, below).
+
+    Posing arm box ``m`` (on link ``k``), once per evaluation where a pair of it needs more than
+    the cheap bound: its rotation ``Rw[m]`` in the world and its local speed ``a1[m]``.
+    ``a1[m]`` (m per unit s): ``sum_i |dq_i| L_i`` where ``L_i`` bounds, at this configuration,
+    the distance of the box's points from the axis of joint i (the table axis for the rotary
+    cell's i = 0: the motion relative to the table): centre distance plus half diagonal, at most
+    the global lever. On a tilt-rotate cell the positioner terms are ``|d theta| (d_z + rho) +
+    |d alpha| (d_tilt + rho)``: the velocity of an arm point relative to the table frame is its
+    world velocity less the table frame's, ``alpha' e_y x (w - a_tilt) + theta' u_z x (w -
+    a_table)``, so at most ``|v_w| + |alpha'| d_tilt + |theta'| d_z`` (``d_tilt``, ``d_z``: the
+    point's distances from the tilt axis, fixed in the world, and the table axis, turned by the
+    tilt; ``Rf[2]`` holds the table frame). Relative to the ``tilt`` or ``positioner`` frames the
+    motion drops terms of this sum, so the bound holds for their boxes too. Within ``|s' - s| <= r``
+    the box's points move relative to the table by at most ``a1 r + a2 r^2 / 2`` (``a2``: the growth
+    of those distances, see :func:`_motion`). ``local`` False: no local bound, ``a1[m]`` stays inf.
+
+    The evaluation and the posing are written out in this loop, not called, and the helpers it
+    calls take indices, not views: each array that a call binds (an argument of an inlined
+    function, a view, a tuple item) costs numba two atomic reference counts, and those were 63 %
+    of the kernel's time when the evaluation was a function (``perf``, DM's moves on obj3).
     """
+    opw, offsets, Rwb, pwb, link_idx, arm_c, arm_h, arm_rho, margin, tab_c, tab_h, top = geo[:12]
+    tab_link, n_pos, tilt_h, fast, local, tilt_reach = geo[12:18]
     n_moves = qa.shape[0]
     n_arm, n_tab, n_joints = arm_lever.shape[0], tab_lever.shape[0], qa.shape[1]
+    n_pairs = n_arm * n_tab
+    half_tol = 0.5 * tol
     free = np.zeros(n_moves, dtype=np.bool_)
     e_min = np.empty(n_moves)
     e_cert = np.empty(n_moves)
@@ -465,15 +304,166 @@ def _certified_moves_py(qa, qb, arm_lever, tab_lever, geo, tol, fraction, report
     chunk = (n_moves + n_chunks - 1) // n_chunks
     for c in prange(n_chunks):
         work = _scratch(n_arm, n_tab, n_joints)
+        Rl, pl, t, q, tc, Rt, Rw, ac, Rsat, AbsR, pe, pv, lo_q, hi_q = work[:14]
+        pd, order, posed, cb, a1, Rf, pf = work[14:]
+        Rt0 = Rt[0]
         speed = np.empty((n_arm, n_tab))
         dq = np.empty(n_joints)
         a2 = np.empty(n_arm)
         for mv in range(c * chunk, min((c + 1) * chunk, n_moves)):
-            _motion(qa[mv], qb[mv], arm_lever, tab_lever, geo[17], geo[13], speed, dq, a2)
-            motion = (speed, dq, a2, arm_lever)
-            free[mv], e_min[mv], e_cert[mv], evals[mv] = _certify(
-                qa[mv], qb[mv], geo, motion, tol, fraction, report, work
-            )
+            _motion(qa[mv], qb[mv], arm_lever, tab_lever, tilt_reach, n_pos, speed, dq, a2)
+            head, size = 0, 1
+            lo_q[0], hi_q[0] = 0.0, 1.0
+            e_found, e_ball = np.inf, np.inf
+            n_evals = 0
+            hit = False
+            while size > 0:
+                if size < QUEUE // 2:  # breadth first: pop the oldest interval
+                    slot = head
+                    head = (head + 1) % QUEUE
+                else:  # depth first: pop the newest
+                    slot = (head + size - 1) % QUEUE
+                size -= 1
+                lo, hi = lo_q[slot], hi_q[slot]
+                mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+                n_evals += 1
+                for k in range(n_joints):
+                    q[k] = qa[mv, k] + mid * (qb[mv, k] - qa[mv, k])
+                _link_frames(q, n_pos, opw, offsets, Rl, pl, t)
+                if fast:
+                    ct, st = place_table(q[0], tab_c, top, Rt0, tc)
+                else:
+                    ct, st = _place_frames(q, n_pos, tab_link, tab_c, top, tilt_h, Rf, pf, Rt, tc)
+                rho_max = -np.inf  # largest arm_rho + margin over the arm boxes
+                v_max = -np.inf  # largest pair speed
+                # Pass 1: box centres, cheap bounds (squared centre-to-box distances), pairs by that distance.
+                for m in range(n_arm):
+                    k = link_idx[m]
+                    # Centre in the base, then the world (the same operations as _matvec plus the origin).
+                    v0, v1, v2 = arm_c[m, 0], arm_c[m, 1], arm_c[m, 2]
+                    x = Rl[k, 0, 0] * v0 + Rl[k, 0, 1] * v1 + Rl[k, 0, 2] * v2 + pl[k, 0]
+                    y = Rl[k, 1, 0] * v0 + Rl[k, 1, 1] * v1 + Rl[k, 1, 2] * v2 + pl[k, 1]
+                    z = Rl[k, 2, 0] * v0 + Rl[k, 2, 1] * v1 + Rl[k, 2, 2] * v2 + pl[k, 2]
+                    cb[m, 0], cb[m, 1], cb[m, 2] = x, y, z
+                    wx = Rwb[0, 0] * x + Rwb[0, 1] * y + Rwb[0, 2] * z + pwb[0]
+                    wy = Rwb[1, 0] * x + Rwb[1, 1] * y + Rwb[1, 2] * z + pwb[1]
+                    wz = Rwb[2, 0] * x + Rwb[2, 1] * y + Rwb[2, 2] * z + pwb[2]
+                    ac[m, 0], ac[m, 1], ac[m, 2] = wx, wy, wz
+                    px, py, pz = 0.0, 0.0, 0.0
+                    if fast:  # every table-side box is axis-aligned in the table frame
+                        px, py, pz = ct * wx + st * wy, -st * wx + ct * wy, wz - top
+                    posed[m] = False
+                    a1[m] = np.inf
+                    rm = arm_rho[m] + margin[m]
+                    if rm > rho_max:
+                        rho_max = rm
+                    for n in range(n_tab):
+                        p = m * n_tab + n
+                        if not fast:  # the centre in the frame of box n's link, where the box is axis-aligned
+                            px, py, pz = _in_frame(Rf, pf, tab_link[n], wx, wy, wz)
+                        gx = max(abs(px - tab_c[n, 0]) - tab_h[n, 0], 0.0)
+                        gy = max(abs(py - tab_c[n, 1]) - tab_h[n, 1], 0.0)
+                        gz = max(abs(pz - tab_c[n, 2]) - tab_h[n, 2], 0.0)
+                        d2 = gx * gx + gy * gy + gz * gz
+                        if d2 == 0.0:  # the arm box's centre is inside the table-side box
+                            hit = True
+                            e_hit = -margin[m]
+                            break
+                        pd[p] = d2
+                        v = speed[m, n]
+                        pv[p] = v
+                        if v > v_max:
+                            v_max = v
+                        i = p
+                        while i > 0 and pd[order[i - 1]] > d2:
+                            order[i] = order[i - 1]
+                            i -= 1
+                        order[i] = p
+                    if hit:
+                        break
+                # Pass 2: nearest pairs first, the separating-axis bound where the cheap one does not cover r.
+                r = half
+                for i_p in range(0 if hit else n_pairs):
+                    p = order[i_p]
+                    # Every pair from here on is at least this far: when even the largest reach any of them
+                    # could have (rounding is monotone) does not get there, none is examined nor posed.
+                    far = rho_max + max(tol, half_tol + v_max * r / fraction)
+                    if pd[p] >= far * far:
+                        if report:
+                            for j in range(i_p, n_pairs):
+                                p = order[j]
+                                m = p // n_tab
+                                pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+                        break
+                    m, n = p // n_tab, p % n_tab
+                    v = pv[p]
+                    reach = arm_rho[m] + margin[m] + max(tol, half_tol + v * r / fraction)
+                    if pd[p] < reach * reach and not posed[m]:
+                        # Pose box m: its rotation in the world and its local speed a1[m] (see above).
+                        k = link_idx[m]
+                        rho = arm_rho[m]
+                        for i in range(3):
+                            for j in range(3):
+                                x = Rwb[i, 0] * Rl[k, 0, j] + Rwb[i, 1] * Rl[k, 1, j]
+                                Rw[m, i, j] = x + Rwb[i, 2] * Rl[k, 2, j]
+                        if local:
+                            if n_pos == 2:  # the table axis (sin alpha, 0, cos alpha) through (0, 0, h)
+                                sa, ca = Rf[2, 0, 2], Rf[2, 2, 2]
+                                ex, ey, ez = ac[m, 0], ac[m, 1], ac[m, 2] - tilt_h
+                                along = ex * sa + ez * ca
+                                d_z = np.sqrt(max(ex * ex + ey * ey + ez * ez - along * along, 0.0))
+                                sp = dq[0] * (np.sqrt(ex * ex + ez * ez) + rho) + dq[1] * (d_z + rho)
+                            else:
+                                sp = dq[0] * (np.sqrt(ac[m, 0] * ac[m, 0] + ac[m, 1] * ac[m, 1]) + rho)
+                            for i in range(1, min(k, 6) + 1):
+                                col = 2 if (i == 1 or i == 4 or i == 6) else 1  # joint axes: z, y, y, z, y, z
+                                ux, uy, uz = Rl[i, 0, col], Rl[i, 1, col], Rl[i, 2, col]
+                                dx, dy, dz = cb[m, 0] - pl[i, 0], cb[m, 1] - pl[i, 1], cb[m, 2] - pl[i, 2]
+                                along = dx * ux + dy * uy + dz * uz
+                                off = np.sqrt(max(dx * dx + dy * dy + dz * dz - along * along, 0.0))
+                                sp += dq[i + n_pos - 1] * min(off + rho, arm_lever[m, i + n_pos - 1])
+                            a1[m] = sp
+                        posed[m] = True
+                    dist = min(v * r, (a1[m] + 0.5 * a2[m] * r) * r)  # how far the pair may approach within r
+                    need = max(tol, half_tol + dist / fraction)
+                    reach = arm_rho[m] + margin[m] + need
+                    if pd[p] >= reach * reach:  # the cheap bound covers the radius
+                        if report:
+                            pe[p] = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+                        continue
+                    e = np.sqrt(pd[p]) - arm_rho[m] - margin[m]
+                    g = _gap(ac, m, Rw, arm_h, tc, n, Rt, 0 if fast else n, tab_h, need + margin[m], Rsat, AbsR)
+                    g -= margin[m]
+                    if g > e:
+                        e = g
+                    if e <= tol:
+                        hit = True
+                        e_hit = e
+                        break
+                    if e < need:
+                        c_r = fraction * (e - half_tol)
+                        r = max(c_r / v, 2.0 * c_r / (a1[m] + np.sqrt(a1[m] * a1[m] + 2.0 * a2[m] * c_r)))
+                    pe[p] = e
+                if hit:  # colliding
+                    e_found = min(e_found, e_hit)
+                    e_ball = min(e_ball, e_hit)
+                    break
+                if report:
+                    for p in range(n_pairs):
+                        m = p // n_tab
+                        e_found = min(e_found, pe[p])
+                        e_ball = min(e_ball, pe[p] - min(pv[p] * r, (a1[m] + 0.5 * a2[m] * r) * r))
+                if r < half:
+                    if size + 2 > QUEUE:  # cannot happen for sane tolerances; stay conservative
+                        hit = True
+                        e_ball = -np.inf
+                        break
+                    tail = (head + size) % QUEUE
+                    lo_q[tail], hi_q[tail] = lo, mid - r
+                    tail = (tail + 1) % QUEUE
+                    lo_q[tail], hi_q[tail] = mid + r, hi
+                    size += 2
+            free[mv], e_min[mv], e_cert[mv], evals[mv] = not hit, e_found, e_ball, n_evals
     return free, e_min, e_cert, evals
 
 

@@ -261,3 +261,25 @@ def test_static_and_degenerate_moves(cell, obj1):
         certified_moves_collide(cell, q, q, margin=-1.0)
     with pytest.raises(ValueError):
         certified_moves_collide(cell, q, q[:, :6])
+
+
+def test_a_moves_verdict_does_not_depend_on_its_batch(cell, obj1, rng):
+    """The kernel reuses one set of work buffers for all moves of a chunk, and threads over chunks:
+    every move's verdict, clearances and evaluation count must be what it gets checked alone."""
+    from armtable.planners.cell.certified import _load_kernels, _prepared
+
+    boxes = CellBoxes.of(cell)
+    qa, qb = near_contact_moves(obj1, 400, rng)
+    qa, qb = np.r_[qa, qa[:0:-1]], np.r_[qb, qb[:0:-1]]  # the same moves again, after others
+    arm, table, geo = _prepared(cell, boxes, 0.0)
+    serial, threaded, _ = _load_kernels()
+    for fraction, report in ((1.0, False), (0.5, True)):
+        one = [serial(qa[m : m + 1], qb[m : m + 1], arm, table, geo, CERTIFIED_TOL, fraction, report, 1)
+               for m in range(len(qa))]  # fmt: skip
+        alone = [np.concatenate(part) for part in zip(*one, strict=True)]
+        for kernel, chunks in ((serial, 1), (threaded, 7), (threaded, 64)):
+            batch = kernel(qa, qb, arm, table, geo, CERTIFIED_TOL, fraction, report, chunks)
+            for got, want in zip(batch, alone, strict=True):
+                np.testing.assert_array_equal(got, want)
+    free = alone[0]
+    assert 0.1 < free.mean() < 0.9, "free and colliding moves both"
