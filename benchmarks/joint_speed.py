@@ -3,7 +3,8 @@
     python benchmarks/joint_speed.py --baseline-rev REV [--objects obj1 ...] [--limits 20 60]
                                      [--baseline-limit 60] [--out benchmarks/results/joint_speed.json]
                                      [--markdown docs/results/beyond/joint_speed.md] [--kicks K]
-                                     [--new '{"kick": "mixed"}' ...]
+                                     [--new '{"kick": "mixed"}' ...] [--seeds 0 1 2]
+                                     [--baseline-from benchmarks/results/joint_speed_seeds.json]
 
 The baseline is the code of git revision ``REV`` (exported with ``git archive`` to a temporary
 folder, laid out as the installed ``armtable`` namespace), this checkout the new one. Every run is
@@ -12,7 +13,13 @@ into each tree's own cache), then ``joint`` with its time limit on the object. I
 the baseline's ``--baseline-limit`` T reached by the new code within the smallest limit, and at
 the equal limit at least 2 % below it. ``--new`` runs the new code once per JSON object of
 ``JointOptions`` fields given (``{}``: its defaults), each at every limit, so that an option can
-be measured against the baseline and the defaults in the same run.
+be measured against the baseline and the defaults in the same run. ``--seeds`` runs every object
+once per seed (``JointOptions.seed``, the baseline's too): a 20-s run's T spreads by a few per cent
+from seed to seed, more than the targets' margins, so one seed decides little. The table then has a
+row per object and seed, and a summary per object: the median T, and on how many seeds the new code
+at the smallest limit reaches the baseline's T of the same seed. ``--baseline-from FILE`` takes the
+baseline's runs from an earlier report of the same revision, limit, objects and seeds instead of
+running them again (a new variant measured against the same baseline runs, on the same machine).
 
 ``--kicks K`` adds a second, deterministic comparison first: each revision runs ``joint`` for exactly
 ``K`` kicks (no time limit) on every object. Where the two give the same T they did the same work
@@ -34,7 +41,7 @@ import sys
 import tarfile
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -102,6 +109,25 @@ def run_joint(
     return {**json.loads(done.stdout.strip().splitlines()[-1]), "usage": usage.as_dict()}
 
 
+def _seed_summary(report: dict[str, Any], label: str) -> list[str]:
+    """Per object over its seeds: median T of each run, and how many seeds reach the baseline's T of the same seed."""
+    limits, base = report["limits"], report["baseline_limit"]
+    first = str(min(limits))
+    lines = [f"Over the seeds, options {label}: median T, and the seeds on which new {min(limits):g} s reaches "
+             f"the baseline's {base:g}-s T of the same seed.", "",
+             f"| object | seeds | baseline {base:g} s | " + " | ".join(f"new {t:g} s" for t in limits)
+             + f" | new {min(limits):g} s reaches |",
+             "| --- | ---: | ---: | " + " | ".join("---:" for _ in limits) + " | ---: |"]  # fmt: skip
+    for obj in dict.fromkeys(row["object"] for row in report["rows"]):
+        rows = [row for row in report["rows"] if row["object"] == obj and label in row["new"]]
+        base_t = [row["baseline"]["T"] for row in rows]
+        new_t = {t: [row["new"][label][str(t)]["T"] for row in rows] for t in limits}
+        reach = sum(row["new"][label][first]["T"] <= row["baseline"]["T"] + 1e-9 for row in rows)
+        lines.append(f"| {obj} | {len(rows)} | {np.median(base_t):.4f} | "
+                     + " | ".join(f"{np.median(new_t[t]):.4f}" for t in limits) + f" | {reach} of {len(rows)} |")
+    return [*lines, ""]
+
+
 def markdown(report: dict[str, Any]) -> str:
     """The table: the baseline's T, the new code's at each limit, and the two targets."""
     limits = report["limits"]
@@ -119,11 +145,14 @@ def markdown(report: dict[str, Any]) -> str:
             new = [runs[str(t)]["T"] for t in limits]
             equal = runs.get(str(base))
             kicks = [runs[str(t)].get("kicks") for t in limits]
-            lines.append(f"| {row['object']} | {b:.4f} ({row['baseline'].get('kicks')}) | "
+            name = row["object"] if row.get("seed") is None else f"{row['object']} (seed {row['seed']})"
+            lines.append(f"| {name} | {b:.4f} ({row['baseline'].get('kicks')}) | "
                          + " | ".join(f"{t:.4f} ({k})" for t, k in zip(new, kicks, strict=True))
                          + f" | {'yes' if new[0] <= b + 1e-9 else 'no'} | "
                          + (f"{100 * (equal['T'] / b - 1):+.1f} %" if equal else "-") + " |")  # fmt: skip
         lines.append("")
+        if any(row.get("seed") is not None for row in report["rows"]):
+            lines += _seed_summary(report, label)
     fixed = report.get("fixed_kicks")
     if fixed:
         lines += ["", f"The same work, {fixed['kicks']} kicks each (no time limit): calc time (s) of each revision.",
@@ -137,6 +166,28 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _earlier_baseline(args: argparse.Namespace, rev: str) -> dict[tuple[str, int | None], dict[str, Any]]:
+    """The baseline runs of ``args.baseline_from`` by (object, seed); exit 2 naming the file where they do not fit."""
+    path = Path(args.baseline_from)
+
+    def fail(reason: str) -> NoReturn:
+        print(f"joint_speed: {path}: {reason}", file=sys.stderr)
+        raise SystemExit(2)
+
+    try:
+        report = json.loads(path.read_text())
+        runs = {(row["object"], row.get("seed")): row["baseline"] for row in report["rows"]}
+        held = (report["baseline_rev"], float(report["baseline_limit"]))
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        fail(f"not a joint_speed report ({type(err).__name__}: {err})")
+    if held != (rev, args.baseline_limit):
+        fail(f"field baseline_rev/baseline_limit: {held[0]} at {held[1]:g} s, not {rev} at {args.baseline_limit:g} s")
+    missing = [f"{obj} seed {seed}" for obj in args.objects for seed in args.seeds if (obj, seed) not in runs]
+    if missing:
+        fail(f"field rows: no baseline run of {', '.join(missing)}")
+    return runs
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--baseline-rev", required=True)
@@ -147,12 +198,16 @@ def main() -> int:
     parser.add_argument("--markdown", default=None)
     parser.add_argument("--kicks", type=int, default=None, help="also compare both at exactly this many kicks")
     parser.add_argument("--new", nargs="+", default=["{}"], help="JointOptions fields (JSON) of each new-code variant")
+    parser.add_argument("--baseline-from", metavar="FILE", help="the baseline's runs from this earlier report")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[None],
+                        help="run every object once per seed (default: once, JointOptions' default seed)")
     args = parser.parse_args()
     variants = {label: json.loads(label) for label in args.new}
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.baseline_rev], capture_output=True,
                          text=True, check=True).stdout.strip()  # fmt: skip
     report: dict[str, Any] = {"baseline_rev": rev, "baseline_limit": args.baseline_limit, "limits": args.limits,
                               "variants": list(variants), "rows": []}  # fmt: skip
+    earlier = _earlier_baseline(args, rev) if args.baseline_from else {}
     with tempfile.TemporaryDirectory() as tmp:
         site = export_revision(rev, Path(tmp))
         try:
@@ -168,16 +223,21 @@ def main() -> int:
                           f"new {n['calc_s']:.1f} s (T = {n['T']:.4f})", file=sys.stderr, flush=True)  # fmt: skip
                     write_json(Path(args.out), report)
             for obj in args.objects if args.limits else []:
-                row: dict[str, Any] = {"object": obj, "baseline": run_joint(obj, args.baseline_limit, site), "new": {}}
-                print(f"{obj}: baseline {args.baseline_limit:g} s T = {row['baseline']['T']:.4f}", file=sys.stderr)
-                for label, fields in variants.items():
-                    runs = row["new"][label] = {}
-                    for limit in args.limits:
-                        runs[str(limit)] = run_joint(obj, limit, None, fields=fields)
-                        print(f"{obj}: new {label} {limit:g} s T = {runs[str(limit)]['T']:.4f}", file=sys.stderr,
-                              flush=True)  # fmt: skip
-                report["rows"].append(row)
-                write_json(Path(args.out), report)  # after every object
+                for seed in args.seeds:
+                    seeded = {} if seed is None else {"seed": seed}
+                    kept = earlier.get((obj, seed))
+                    row: dict[str, Any] = {"object": obj, "seed": seed, "new": {}, "baseline": kept or run_joint(
+                        obj, args.baseline_limit, site, fields=seeded)}  # fmt: skip
+                    tag = obj if seed is None else f"{obj} seed {seed}"
+                    print(f"{tag}: baseline {args.baseline_limit:g} s T = {row['baseline']['T']:.4f}", file=sys.stderr)
+                    for label, fields in variants.items():
+                        runs = row["new"][label] = {}
+                        for limit in args.limits:
+                            runs[str(limit)] = run_joint(obj, limit, None, fields={**fields, **seeded})
+                            print(f"{tag}: new {label} {limit:g} s T = {runs[str(limit)]['T']:.4f}", file=sys.stderr,
+                                  flush=True)  # fmt: skip
+                    report["rows"].append(row)
+                    write_json(Path(args.out), report)  # after every object and seed
         except KeyboardInterrupt:
             print("interrupted: keeping the objects done", file=sys.stderr)
     for label in variants:

@@ -370,6 +370,7 @@ def _method_help() -> str:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the planning subcommands to ``sub`` (each leaf sets ``func``)."""
+    from armtable.planners.methods.joint import KICKS
     from armtable.planners.methods.paper import METHODS
 
     g = sub.add_parser("generate", help="write instances: the paper's obj1..obj6, or a random object")
@@ -423,9 +424,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=integer(0, 10**9),
         help="joint: stop after this many kicks (with a time limit that is not reached, the same on any machine)",
     )
-    so.add_argument("--kick", choices=["global", "mixed"],
+    so.add_argument("--kick", choices=list(KICKS),
                     help="joint: its kicks, double bridges cut anywhere (global, the default) or, every other one at"
-                    " random, within 24 consecutive positions (mixed)")  # fmt: skip
+                    " random: one within 24 consecutive positions (mixed); that one repaired inside its window, the"
+                    " rest of the plan kept (window); one face's run of goals moved whole (cluster)")  # fmt: skip
     so.add_argument("--workers", type=integer(1, 256),
                     help="joint: kicks worked at a time, each in its own process but one (default 1: the sequential"
                     " search); with more, rounds of kicks from the same incumbent, reproducible for the same"

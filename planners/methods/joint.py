@@ -32,7 +32,19 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    three cuts within ``kick_span`` consecutive positions (the segment double bridge of chained
    Lin-Kernighan, Applegate, Cook and Rohe 2003): short segments swapped between neighbours,
    cheaper to take to a local optimum (a 60-s run makes about 1.3x the kicks), but no better on
-   average (``benchmarks/joint_kicks.py``). The time limit or Ctrl-C inside a local search
+   average (``benchmarks/joint_kicks.py``). ``kick="window"`` makes every other kick, at random,
+   a *window move* instead: a double bridge of the goals at ``kick_span`` consecutive positions,
+   placed by DM between the fixed configurations just before and after the window
+   (:func:`~armtable.planners.search.dijkstra_search` with ``ends``) and taken to a local optimum
+   inside it (configuration paths with fixed end points, :func:`configuration_path`, and that
+   segment's DM alternate), the rest of the plan kept. DM runs on the changed segment only, so a
+   window move costs a fraction of a kick; one that beats the old window is spliced in (the
+   spliced plan is collision-free, so the whole order's DM is at most the old T minus the gain)
+   and taken to a local optimum as a whole, like a kick's. ``kick="cluster"`` makes every other kick,
+   at random, a *cluster relocation* instead of a double bridge (:func:`cluster_relocation`: a run of
+   consecutive goals on one face moved whole, maybe reversed, between two other runs; the issue's
+   "cluster or-opt"). Over five seeds at 20 s on obj4..obj6 neither ends below the default on all
+   three (``docs/results/beyond/joint_speed_seeds.md``). The time limit or Ctrl-C inside a local search
    keeps the best order that search had reached. ``workers=K`` (K > 1) works the kicks in rounds
    of ``ROUND_KICKS * K`` from the same incumbent, in this process and K - 1 worker processes
    (:mod:`armtable.planners.methods.joint_pool`), keeping the round's best: more kicks where
@@ -72,20 +84,21 @@ import numpy as np
 from armtable.planners.methods.checks import check_search_options
 from armtable.planners.methods.joint_pool import ROUND_KICKS, KickOutcome, KickPool
 from armtable.planners.methods.paper import METHODS, Solver, SolverOptions
-from armtable.planners.ordering import DEFAULT_TSP, matrix_tour_order
+from armtable.planners.ordering import DEFAULT_TSP, matrix_tour_order, solve_tsp
 from armtable.planners.problem.candidates import TILT_STEP
 from armtable.planners.problem.instance import Instance
 from armtable.planners.search import HOME, SearchGraph, SearchResult, dijkstra_search
 from armtable.planners.search.matrix import goal_distance_matrix
 from armtable.planners.solution import Solution, SolveStats
 
-__all__ = ["KICKS", "START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "configuration_tour",
-           "double_bridge"]  # fmt: skip
+__all__ = ["KICKS", "START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "cluster_relocation",
+           "configuration_path", "configuration_tour", "double_bridge"]  # fmt: skip
 
 #: What ``JointOptions.start_method`` takes: a Table II method, or ``"none"`` (no pipeline start).
 START_METHODS: tuple[str, ...] = (*METHODS, "none")
-#: What ``JointOptions.kick`` takes: double bridges cut anywhere, or half of them local (module docstring).
-KICKS: tuple[str, ...] = ("global", "mixed")
+#: What ``JointOptions.kick`` takes: double bridges cut anywhere; half of them local, window moves or cluster
+#: relocations (module docstring).
+KICKS: tuple[str, ...] = ("global", "mixed", "window", "cluster")
 
 
 @dataclass(frozen=True)
@@ -106,9 +119,12 @@ class JointOptions:
         before giving up on improving by segment moves (0: none).
     window : the largest segment length and relocation distance of a segment move (positions).
     max_kicks : stop after this many kicks (None: until the time limit).
-    kick : ``"global"`` (double bridges cut anywhere) or ``"mixed"`` (each kick, with probability
-        1/2, a local double bridge within ``kick_span`` consecutive positions instead).
-    kick_span : the window of a local double bridge (positions, >= 4).
+    kick : ``"global"`` (double bridges cut anywhere), ``"mixed"`` (each kick, with probability
+        1/2, a local double bridge within ``kick_span`` consecutive positions instead),
+        ``"window"`` (each kick, with probability 1/2, a window move instead: a local double bridge
+        repaired inside its window, the rest of the plan kept) or ``"cluster"`` (each kick, with
+        probability 1/2, one face's run of goals moved whole instead; module docstring).
+    kick_span : the window of a local double bridge or a window move (positions, >= 4).
     workers : kicks worked at a time, each in its own process but one (1: one process, the
         sequential search; more: rounds of kicks from the same incumbent, the best kept,
         :mod:`armtable.planners.methods.joint_pool`; each kick then draws from its own seed, so
@@ -234,6 +250,29 @@ class OrderTables:
         return float(np.min(into + self.backward[hi + 1]))
 
 
+def _fixed_configuration_costs(
+    graph: SearchGraph, goals: Sequence[int], verts: Sequence[int], closed: bool
+) -> np.ndarray:
+    """Move times between fixed configurations (goal ``goals[k]`` at vertex ``verts[k]``), colliding moves penalised.
+
+    The given sequence (closed: back to node 0) is a collision-free route through these
+    configurations; a penalty above its length makes every route through a colliding move longer,
+    and keeps LKH's integer scaling fine (costs are scaled by the largest entry). Verdicts are
+    checked through ``graph``, so they are cached and shared with DM.
+    """
+    q = np.array([graph.vertices(g)[v] for g, v in zip(goals, verts, strict=True)])
+    cost = graph.pairwise_move_time(q, q)
+    a, b = np.triu_indices(len(goals), 1)
+    hit = graph.check_moves(
+        [(goals[i], verts[i], goals[j], verts[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
+    )
+    given = [*range(len(goals)), 0] if closed else list(range(len(goals)))
+    penalty = 1.01 * float(cost[given[:-1], given[1:]].sum()) + 1e-9
+    cost[a[hit], b[hit]] += penalty
+    cost[b[hit], a[hit]] += penalty
+    return cost
+
+
 def configuration_tour(
     graph: SearchGraph,
     order: Sequence[int],
@@ -252,23 +291,32 @@ def configuration_tour(
     run (None: LKH's default, the node count). Returns a permutation of ``order``.
     """
     order = [int(g) for g in order]
-    goals = [HOME, *order]
-    verts = [0, *(int(v) for v in vertices)]
-    q = np.array([graph.vertices(g)[v] for g, v in zip(goals, verts, strict=True)])
-    cost = graph.pairwise_move_time(q, q)
-    a, b = np.triu_indices(len(goals), 1)
-    hit = graph.check_moves(
-        [(goals[i], verts[i], goals[j], verts[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
-    )
-    # The given order is a collision-free tour of these configurations (of length T); a penalty
-    # above T makes every tour through a colliding move longer, and keeps LKH's integer
-    # scaling fine (costs are scaled by the largest entry).
-    given = [0, *range(1, len(goals)), 0]
-    penalty = 1.01 * float(cost[given[:-1], given[1:]].sum()) + 1e-9
-    cost[a[hit], b[hit]] += penalty
-    cost[b[hit], a[hit]] += penalty
+    cost = _fixed_configuration_costs(graph, [HOME, *order], [0, *(int(v) for v in vertices)], closed=True)
     tour = matrix_tour_order(cost, seed=seed, runs=runs, tsp=tsp, max_trials=max_trials)  # node k is goals[k]
     return [order[k] for k in tour]
+
+
+def configuration_path(
+    graph: SearchGraph,
+    order: Sequence[int],
+    vertices: Sequence[int],
+    ends: tuple[tuple[int, int], tuple[int, int]],
+    *,
+    seed: int = 0,
+    tsp: str = DEFAULT_TSP,
+    max_trials: int | None = None,
+) -> list[int]:
+    """:func:`configuration_tour` for a segment: the best open path from ``ends[0]`` to ``ends[1]``, ``(goal, vertex)``.
+
+    Through the fixed configurations of goals ``order[s]`` at ``vertices[s]``, by the ``tsp``
+    backend with fixed end points (LKH with one run). Returns a permutation of ``order``.
+    """
+    order = [int(g) for g in order]
+    (first, v_first), (last, v_last) = ends
+    goals = [first, *order, last]
+    cost = _fixed_configuration_costs(graph, goals, [v_first, *(int(v) for v in vertices), v_last], closed=False)
+    path = solve_tsp(cost, fixed_ends=(0, len(goals) - 1), backend=tsp, seed=seed, runs=1, max_trials=max_trials)
+    return [order[k - 1] for k in path[1:-1].tolist()]
 
 
 def double_bridge(order: Sequence[int], rng: np.random.Generator, span: int | None = None) -> list[int]:
@@ -289,6 +337,32 @@ def double_bridge(order: Sequence[int], rng: np.random.Generator, span: int | No
         first = int(rng.integers(0, n - span + 1))
         a, b, c = np.sort(rng.choice(np.arange(first + 1, first + span), size=3, replace=False))
     return order[:a] + order[b:c] + order[a:b] + order[c:]
+
+
+def cluster_relocation(order: Sequence[int], faces: Sequence[str], rng: np.random.Generator) -> list[int]:
+    """The cluster or-opt kick: one run of consecutive goals on the same face moved, whole, between two other runs.
+
+    The order is cut into its maximal runs of goals on one face (``faces[g]`` of goal g); one run,
+    at random, is taken out and put back at a random boundary between the other runs (or at
+    either end), reversed with probability 1/2. Orders of one run get a double bridge instead.
+    """
+    order = [int(g) for g in order]
+    runs: list[list[int]] = []
+    for g in order:
+        if runs and faces[runs[-1][-1]] == faces[g]:
+            runs[-1].append(g)
+        else:
+            runs.append([g])
+    if len(runs) < 2:
+        return double_bridge(order, rng)
+    r = int(rng.integers(len(runs)))
+    moved = runs.pop(r)
+    if rng.random() < 0.5:
+        moved = moved[::-1]
+    places = [k for k in range(len(runs) + 1) if k != r]
+    k = places[int(rng.integers(len(places)))]
+    runs.insert(k, moved)
+    return [g for run in runs for g in run]
 
 
 def _moves(n: int, window: int, rng: np.random.Generator) -> list[tuple[str, int, int, int]]:
@@ -360,7 +434,9 @@ class JointOptimizer:
             graph,
         )
         self.graph = self.solver.graph
-        self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0}
+        self._faces = instance.faces()
+        self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0,
+                       "window_evaluations": 0, "configuration_paths": 0}  # fmt: skip
         self._deadline = np.inf
         #: The best (start kind, order, result) any local search accepted: what a time-out or
         #: Ctrl-C inside one keeps; ``_searching``: the kind of start the current search came from.
@@ -428,11 +504,73 @@ class JointOptimizer:
             if not improved:
                 return order, result
 
-    def _kick(self, order: list[int], rng: np.random.Generator) -> tuple[list[int], SearchResult] | None:
-        """One kick of ``order``: a double bridge placed by DM and taken to a local optimum (None: no path)."""
+    def _dm_segment(
+        self, window: Sequence[int], ends: tuple[tuple[int, int], tuple[int, int]], cutoff: float = np.inf
+    ) -> SearchResult:
+        """Exact DM of the goals ``window`` between two fixed configurations ``ends`` (``(goal, vertex)``)."""
+        g = self.graph
+        self.counts["window_evaluations"] += 1
+        sel = [g.select(i) for i in window]
+        return dijkstra_search(g, list(window), sel, upper_bound=cutoff, cutoff=cutoff, ends=ends)
+
+    def _window_move(
+        self, order: list[int], result: SearchResult, rng: np.random.Generator
+    ) -> tuple[list[int], SearchResult] | None:
+        """A window move of ``order`` (placed as ``result``); None when it does not beat ``result``.
+
+        A double bridge of the goals at ``kick_span`` consecutive positions, placed by DM between
+        the configurations before and after the window, then taken to a local optimum *inside* the
+        window (configuration paths and DM alternate, the rest of the plan kept). Only a window
+        that beats the old one costs a full DM (the spliced plan is collision-free, so its value is
+        at most ``result``'s minus the gain) and a local search of the whole order.
+        """
+        n = len(order)
+        span = min(self.options.kick_span, n)
+        lo = int(rng.integers(0, n - span + 1))
+        hi = lo + span  # the window: positions lo .. hi - 1; path rows lo + 1 .. hi (row 0 is home)
+        goals, verts, path = [HOME, *order, HOME], [0, *result.vertices, 0], result.path
+        ends = ((goals[lo], verts[lo]), (goals[hi + 1], verts[hi + 1]))
+        old = float(np.sum(self.graph.move_time(path[lo : hi + 1], path[lo + 1 : hi + 2])))
+        window = double_bridge(order[lo:hi], rng)
+        sub = self._dm_segment(window, ends)
+        while sub.path is not None:
+            self._check_time()
+            self.counts["configuration_paths"] += 1
+            seed = int(rng.integers(2**31 - 1))
+            candidate = configuration_path(self.graph, window, sub.vertices, ends, seed=seed, tsp=self.options.tsp,
+                                           max_trials=self.options.tour_trials)  # fmt: skip
+            if candidate == window:
+                break
+            found = self._dm_segment(candidate, ends, cutoff=sub.working_time - 1e-12)
+            if found.path is None:
+                break
+            window, sub = candidate, found
+        if sub.path is None or not sub.working_time < old - 1e-12:
+            return None
+        moved = order[:lo] + window + order[hi:]
+        found = self._dm(moved, cutoff=result.working_time - 1e-12)
+        if found.path is None:
+            return None  # not expected: the spliced plan beats the cutoff (rounding only)
+        self._accept(moved, found)
+        return self.local_search(moved, found, rng)
+
+    def _kick(
+        self, order: list[int], rng: np.random.Generator, result: SearchResult | None = None
+    ) -> tuple[list[int], SearchResult] | None:
+        """One kick of ``order``: a double bridge placed by DM and taken to a local optimum (None: no path).
+
+        With ``kick="window"``, every other kick at random is a window move (:meth:`_window_move`) of
+        ``order`` as placed by ``result`` (None: by DM here); with ``"cluster"``, a cluster
+        relocation (:func:`cluster_relocation`) in place of the double bridge.
+        """
         self.counts["kicks"] += 1
-        local = self.options.kick == "mixed" and rng.random() < 0.5
-        kicked = double_bridge(order, rng, self.options.kick_span if local else None)
+        if self.options.kick == "window" and len(order) >= 4 and rng.random() < 0.5:
+            return self._window_move(order, result if result is not None else self._dm(order), rng)
+        if self.options.kick == "cluster" and rng.random() < 0.5:
+            kicked = cluster_relocation(order, self._faces, rng)
+        else:
+            local = self.options.kick == "mixed" and rng.random() < 0.5
+            kicked = double_bridge(order, rng, self.options.kick_span if local else None)
         result = self._dm(kicked)
         if result.path is None:
             return None
@@ -552,7 +690,7 @@ class JointOptimizer:
                 self._check_time()
                 self._searching = best_kind
                 if pool is None:
-                    found = self._kick(best_order, rng)
+                    found = self._kick(best_order, rng, best)
                     if found is not None and consider(best_kind, *found):
                         say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
                     continue

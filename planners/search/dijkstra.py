@@ -29,6 +29,7 @@ def dijkstra_search(
     upper_bound: float = np.inf,
     cutoff: float = np.inf,
     max_rounds: int = 100_000,
+    ends: tuple[tuple[int, int], tuple[int, int]] | None = None,
 ) -> SearchResult:
     """DM: exact shortest collision-free path over the layered graph, lazy collision checks.
 
@@ -43,8 +44,17 @@ def dijkstra_search(
 
     Each round's value only grows and bounds T from below, so with a ``cutoff`` the search stops
     as soon as that value reaches it (the order cannot beat the cutoff) and says so.
+
+    ``ends``: ``((goal, vertex), (goal, vertex))``, fixed first and last stages in place of home:
+    the shortest path from that first configuration through the order to that last one, a
+    segment of a longer plan (e.g. between two goals of a tour whose other configurations are
+    kept); the result's ``path`` then starts and ends there, and ``working_time`` is the
+    segment's time.
     """
     goals, sel = layer_stages(order, selections)
+    if ends is not None:
+        (goals[0], first), (goals[-1], last) = ends
+        sel[0], sel[-1] = np.array([first]), np.array([last])
     n_stages = len(goals)
     weights, states = [], []
     full = [np.array_equal(sel[s], np.arange(len(graph.vertices(goals[s])))) for s in range(n_stages)]

@@ -14,6 +14,8 @@ from armtable.planners.methods.joint import (
     OrderTables,
     _apply,
     _moves,
+    cluster_relocation,
+    configuration_path,
     configuration_tour,
     double_bridge,
 )
@@ -74,6 +76,97 @@ def test_configuration_tour_is_optimal_for_its_configurations_and_lowers_dm(inst
     assert best <= start.working_time + 1e-9  # the given order is one of the tours
     # DM over all configurations of the new order is never above the fixed-configuration tour.
     assert opt.exact(tour) <= found + 1e-9
+
+
+def test_configuration_path_is_optimal_between_its_fixed_ends(inst):
+    """The open-path version of the configuration tour (a window move's repair), against brute force."""
+    opt = JointOptimizer(inst, JointOptions(start_method="gm"))
+    g = opt.graph
+    order = [int(i) for i in opt.solver.order_for([0, 1, 2, 3, 4])]
+    start = opt._dm(order)
+    verts = [0, *start.vertices, 0]
+    goals = [HOME, *order, HOME]
+    lo, hi = 2, 7  # window positions 2..6, between the configurations of positions 1 and 7
+    ends = ((goals[lo], verts[lo]), (goals[hi + 1], verts[hi + 1]))
+    window, wverts = order[lo:hi], start.vertices[lo:hi]
+    vertex_of = dict(zip(window, wverts, strict=True))
+    found = configuration_path(g, window, wverts, ends, seed=1)
+    assert sorted(found) == sorted(window)
+
+    def segment(perm):
+        gs = [ends[0][0], *perm, ends[1][0]]
+        vs = [ends[0][1], *(vertex_of[x] for x in perm), ends[1][1]]
+        moves = [(gs[k], vs[k], gs[k + 1], vs[k + 1]) for k in range(len(gs) - 1)]
+        q = g.path_of(gs, vs)
+        return float(np.sum(move_cost(q[:-1], q[1:], g.max_speed))), bool(g.check_moves(moves).any())
+
+    best = min(t for t, hit in (segment(p) for p in itertools.permutations(window)) if not hit)
+    t_found, hit = segment(found)
+    assert not hit
+    assert t_found == pytest.approx(best, rel=1e-5)
+    assert best <= segment(window)[0] + 1e-12  # the given window is one of the paths
+
+
+def test_cluster_relocation_moves_one_face_run_whole():
+    faces = ["top"] * 4 + ["+x"] * 3 + ["-y"] * 2 + ["top"] * 2
+    order = list(range(11))  # runs: 0-3 top, 4-6 +x, 7-8 -y, 9-10 top
+    runs = [[0, 1, 2, 3], [4, 5, 6], [7, 8], [9, 10]]
+    rng = np.random.default_rng(1)
+    seen = set()
+    for _ in range(200):
+        kicked = cluster_relocation(order, faces, rng)
+        assert sorted(kicked) == order and kicked != order
+        # One run moved whole (maybe reversed): without it, the order is the old one.
+        fits = []
+        for r in runs:
+            at = sorted(kicked.index(g) for g in r)
+            if at[-1] - at[0] == len(r) - 1 and [g for g in kicked if g not in r] == [g for g in order if g not in r]:
+                fits.append(r)
+                seen.add((r[0], kicked.index(r[0]) > kicked.index(r[-1])))
+        assert fits, f"no single run moved whole explains {kicked}"
+    assert len(seen) >= 6, "every run moves, forwards and reversed"
+    same = np.random.default_rng(7), np.random.default_rng(7)
+    assert cluster_relocation(order, faces, same[0]) == cluster_relocation(order, faces, same[1])
+    # One face only: the double bridge.
+    one = ["top"] * 11
+    assert cluster_relocation(order, one, np.random.default_rng(3)) == double_bridge(order, np.random.default_rng(3))
+
+
+@pytest.mark.parametrize("kick", ["window", "cluster"])
+def test_window_and_cluster_kicks_keep_joint_exact_deterministic_and_never_worse(inst, kick):
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=8, kick=kick, kick_span=5,
+                        time_limit=300)  # fmt: skip
+    opt = JointOptimizer(inst, opts)
+    a = opt.solve()
+    b = JointOptimizer(inst, opts).solve()
+    assert [int(i) for i in a.order] == [int(i) for i in b.order] and a.working_time == b.working_time
+    assert a.stats["kicks"] == 8
+    assert (a.stats["window_evaluations"] > 0) == (kick == "window")
+    assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
+    assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
+    assert verify_solution(inst, a.to_dict()).valid
+
+
+def test_a_window_move_beats_its_incumbent_or_returns_nothing(inst):
+    """What a window move returns is a whole order whose exact T is below the incumbent's; the order
+    differs from the incumbent inside one window of ``kick_span`` positions before its local search."""
+    opts = JointOptions(start_method="gm", start_max_orders=1, kick="window", kick_span=5)
+    opt = JointOptimizer(inst, opts)
+    order = [int(i) for i in opt.solver.order_for([0, 1, 2, 3, 4])]
+    result = opt._dm(order)
+    rng = np.random.default_rng(0)
+    found = 0
+    for _ in range(30):
+        out = opt._window_move(order, result, rng)
+        if out is None:
+            continue
+        found += 1
+        new_order, new = out
+        assert sorted(new_order) == sorted(order)
+        assert new.working_time < result.working_time
+        assert new.working_time == pytest.approx(opt.exact(new_order))
+        order, result = new_order, new
+    assert found, "some window move of a plain DM plan improves it"
 
 
 def test_double_bridge_is_a_seeded_permutation():

@@ -76,6 +76,36 @@ def test_dm_equals_brute_force(tiny, n_goals, one_branch, step, time_model):
         assert not fresh.collides(goals[s], verts[s], goals[s + 1], verts[s + 1])[0]
 
 
+def test_dm_between_fixed_ends_equals_brute_force(tiny):
+    """``ends``: the shortest free path from one fixed configuration through the order to another."""
+    graph = make_graph(tiny, 30)
+    first, last = (0, 3), (3, 1)  # goal 0 at its vertex 3 and goal 3 at its vertex 1, the window goals 1 and 2
+    window = [1, 2]
+    sel = [graph.select(g) for g in window]
+    goals = [first[0], *window, last[0]]
+    best = np.inf
+    for v1 in sel[0]:
+        for v2 in sel[1]:
+            verts = [first[1], int(v1), int(v2), last[1]]
+            moves = [(goals[s], verts[s], goals[s + 1], verts[s + 1]) for s in range(3)]
+            if graph.check_moves(moves).any():
+                continue
+            q = graph.path_of(goals, verts)
+            best = min(best, float(np.sum(move_cost(q[:-1], q[1:], graph.max_speed))))
+    assert np.isfinite(best)
+    fresh = make_graph(tiny, 30)  # no verdicts cached
+    result = dijkstra_search(fresh, window, sel, ends=(first, last))
+    assert result.working_time == pytest.approx(best, rel=1e-12)
+    assert result.path.shape == (4, 7)
+    np.testing.assert_array_equal(result.path[0], graph.vertices(0)[3])
+    np.testing.assert_array_equal(result.path[-1], graph.vertices(3)[1])
+    assert len(result.vertices) == 2
+    # A cutoff at the optimum cannot be beaten; just above it, the same answer.
+    assert dijkstra_search(fresh, window, sel, ends=(first, last), cutoff=best).cut_off
+    again = dijkstra_search(fresh, window, sel, ends=(first, last), cutoff=best + 1e-9)
+    assert again.working_time == result.working_time and again.vertices == result.vertices
+
+
 def test_dm_never_worse_than_gm_and_gm_is_greedy(small):
     graph = make_graph(small, 10)
     rng = np.random.default_rng(0)
