@@ -44,7 +44,9 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    at random, a *cluster relocation* instead of a double bridge (:func:`cluster_relocation`: a run of
    consecutive goals on one face moved whole, maybe reversed, between two other runs; the issue's
    "cluster or-opt"). Over five seeds at 20 s on obj4..obj6 neither ends below the default on all
-   three (``docs/results/beyond/joint_speed_seeds.md``). The time limit or Ctrl-C inside a local search
+   three (``docs/results/beyond/joint_speed_seeds.md``). ``accept_within`` lets the kicks start from
+   the latest kick's local optimum when it lies that little above the best (1 % or 2 %: no better
+   over those seeds either). The time limit or Ctrl-C inside a local search
    keeps the best order that search had reached. ``workers=K`` (K > 1) works the kicks in rounds
    of ``ROUND_KICKS * K`` from the same incumbent, in this process and K - 1 worker processes
    (:mod:`armtable.planners.methods.joint_pool`), keeping the round's best: more kicks where
@@ -134,6 +136,10 @@ class JointOptions:
         10 is a candidate default: at 60 s on obj4..obj6 (seed 0,
         ``docs/results/beyond/joint_tour_trials.md``) it made 1.01x to 1.11x the kicks and ended
         -0.2 % to +0.1 % from the default; it needs runs over seeds before it can become one.
+    accept_within : kicks start from the current plan, which moves to any kick's local optimum
+        whose T is below the best T times ``1 + accept_within`` (and back to the best whenever a
+        kick beats it); 0: the current plan is always the best (the plain iterated local search).
+        One process only (``workers`` 1).
     collision, margin : what a collision-free move is, as in
         :class:`~armtable.planners.methods.paper.SolverOptions`.
     time_model : the move time minimised, as in :class:`~armtable.planners.methods.paper.SolverOptions`.
@@ -157,6 +163,7 @@ class JointOptions:
     kick_span: int = 24
     workers: int = 1
     tour_trials: int | None = None
+    accept_within: float = 0.0
     collision: str = "certified"
     margin: float = 0.0
     time_model: str = "velocity"
@@ -191,6 +198,10 @@ class JointOptions:
             raise ValueError(f"kick_span must be an integer >= 4 positions, got {self.kick_span!r}")
         if not (_is_integer(self.workers) and self.workers >= 1):
             raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
+        if not (isinstance(self.accept_within, int | float) and 0.0 <= self.accept_within < 1.0):
+            raise ValueError(f"accept_within must be a fraction in [0, 1), got {self.accept_within!r}")
+        if self.accept_within > 0 and self.workers > 1:
+            raise ValueError("accept_within needs workers 1: a round's kicks all start from the best plan")
         if self.tour_trials is not None:
             if not (_is_integer(self.tour_trials) and self.tour_trials >= 1):
                 raise ValueError(f"tour_trials must be None or an integer >= 1, got {self.tour_trials!r}")
@@ -686,13 +697,20 @@ class JointOptimizer:
                 consider(kind, order, result)
             if pool is not None:
                 pool.begin_rounds()
+            current_order, current = best_order, best  # where kicks start: the best, or near it
+            near = 1.0 + opts.accept_within
             while best is not None and (opts.max_kicks is None or self.counts["kicks"] < opts.max_kicks):
                 self._check_time()
                 self._searching = best_kind
                 if pool is None:
-                    found = self._kick(best_order, rng, best)
-                    if found is not None and consider(best_kind, *found):
+                    found = self._kick(current_order, rng, current)
+                    if found is None:
+                        continue
+                    if consider(best_kind, *found):
                         say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                        current_order, current = best_order, best
+                    elif opts.accept_within > 0 and found[1].working_time < near * best.working_time:
+                        current_order, current = found  # near the best: the next kicks start there
                     continue
                 # A round: kicks from the incumbent, some here, the others in the pool.
                 n = ROUND_KICKS * opts.workers

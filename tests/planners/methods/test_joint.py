@@ -409,3 +409,31 @@ def test_tour_trials_reach_lkh_in_the_configuration_tours_only(inst, monkeypatch
     assert sol.settings["tour_trials"] == 2
     assert sol.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in sol.order]))
     assert verify_solution(inst, sol.to_dict()).valid
+
+
+def test_accept_within_option_is_checked():
+    for bad in (-0.1, 1.0, "0.1", None):
+        with pytest.raises(ValueError, match="accept_within must be a fraction"):
+            JointOptions(accept_within=bad)
+    with pytest.raises(ValueError, match="accept_within needs workers 1"):
+        JointOptions(accept_within=0.01, workers=2)
+
+
+def test_kicks_from_near_the_best_keep_the_best_exact_and_deterministic(inst):
+    """``accept_within``: kicks may start from a plan a little above the best; the result is still the best found."""
+    from dataclasses import replace
+
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=12, accept_within=0.5, time_limit=300)
+    a = JointOptimizer(inst, opts).solve()
+    b = JointOptimizer(inst, opts).solve()
+    assert [int(i) for i in a.order] == [int(i) for i in b.order] and a.working_time == b.working_time
+    assert a.stats["kicks"] == 12
+    history = [t for _, t in a.stats["improvements"]]
+    assert all(later < earlier for earlier, later in itertools.pairwise(history))
+    assert a.working_time == history[-1]  # the best, not the plan the last kick started from
+    assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
+    assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
+    assert verify_solution(inst, a.to_dict()).valid
+    # The kicks did start elsewhere: the same seed without the band searches other orders.
+    plain = JointOptimizer(inst, replace(opts, accept_within=0.0)).solve()
+    assert [t for _, t in plain.stats["improvements"]] != history or list(plain.order) != list(a.order)
