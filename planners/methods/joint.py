@@ -466,11 +466,14 @@ class JointOptimizer:
         """
         return self._dm(order, cutoff).working_time
 
-    def _dm(self, order: Sequence[int], cutoff: float = np.inf) -> SearchResult:
+    def _dm(
+        self, order: Sequence[int], cutoff: float = np.inf, ends: tuple[tuple[int, int], tuple[int, int]] | None = None
+    ) -> SearchResult:
+        """Exact DM of ``order``, home to home, or between two fixed configurations ``ends`` (``(goal, vertex)``)."""
         g = self.graph
-        self.counts["exact_evaluations"] += 1
+        self.counts["exact_evaluations" if ends is None else "window_evaluations"] += 1
         sel = [g.select(i) for i in order]
-        return dijkstra_search(g, list(order), sel, upper_bound=cutoff, cutoff=cutoff)
+        return dijkstra_search(g, list(order), sel, upper_bound=cutoff, cutoff=cutoff, ends=ends)
 
     def _check_time(self) -> None:
         if time.perf_counter() > self._deadline:
@@ -515,15 +518,6 @@ class JointOptimizer:
             if not improved:
                 return order, result
 
-    def _dm_segment(
-        self, window: Sequence[int], ends: tuple[tuple[int, int], tuple[int, int]], cutoff: float = np.inf
-    ) -> SearchResult:
-        """Exact DM of the goals ``window`` between two fixed configurations ``ends`` (``(goal, vertex)``)."""
-        g = self.graph
-        self.counts["window_evaluations"] += 1
-        sel = [g.select(i) for i in window]
-        return dijkstra_search(g, list(window), sel, upper_bound=cutoff, cutoff=cutoff, ends=ends)
-
     def _window_move(
         self, order: list[int], result: SearchResult, rng: np.random.Generator
     ) -> tuple[list[int], SearchResult] | None:
@@ -543,7 +537,7 @@ class JointOptimizer:
         ends = ((goals[lo], verts[lo]), (goals[hi + 1], verts[hi + 1]))
         old = float(np.sum(self.graph.move_time(path[lo : hi + 1], path[lo + 1 : hi + 2])))
         window = double_bridge(order[lo:hi], rng)
-        sub = self._dm_segment(window, ends)
+        sub = self._dm(window, ends=ends)
         while sub.path is not None:
             self._check_time()
             self.counts["configuration_paths"] += 1
@@ -552,7 +546,7 @@ class JointOptimizer:
                                            max_trials=self.options.tour_trials)  # fmt: skip
             if candidate == window:
                 break
-            found = self._dm_segment(candidate, ends, cutoff=sub.working_time - 1e-12)
+            found = self._dm(candidate, cutoff=sub.working_time - 1e-12, ends=ends)
             if found.path is None:
                 break
             window, sub = candidate, found
