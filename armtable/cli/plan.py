@@ -143,7 +143,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed", "time_model")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "collision", "margin",
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "run_moves", "collision",
+                  "margin",
                   "start_method", "start_time_limit", "tsp", "tilt_step", "tilt_range")  # fmt: skip
 
 
@@ -434,6 +435,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                     " number")  # fmt: skip
     so.add_argument("--tour-trials", type=integer(1, 10**6),
                     help="joint: LKH's MAX_TRIALS in each configuration tour (default: LKH's, the tour's node count)")
+    so.add_argument("--run-moves", type=integer(0, 10**6),
+                    help="joint: run moves (one face's run of goals moved whole, or reversed) placed by DM per round"
+                    " of a descent of every new best plan (default 0: none; R runs have at most R (2R - 1))")
     so.add_argument("--start-order", metavar="FILE",
                     help="joint: a warm start, the goal order of FILE: a solution JSON of this instance (as solve"
                     " and evaluate write) or a JSON list of its goal ids; searched first, and the result is never"

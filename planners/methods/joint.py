@@ -53,6 +53,21 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    cores are spare (with K = 2 on this project's 2 cores, 1.0x to 2.5x the kicks and no better
    T, ``docs/results/beyond/joint_workers.md``).
 
+5. **Run descent** (``run_moves`` > 0; off by default). A *run* is a maximal stretch of
+   consecutive goals on one face; the face sequence fixes which way the table turns, and with it
+   most goals' table angles and IK branches. Configuration tours keep every configuration and so
+   every face sequence; a double bridge changes it only when its cuts fall on run boundaries. So
+   each new best plan (the best start's local optimum, and every kick that beats the best) gets a
+   best-improvement descent over run moves (:func:`run_moves`: one run moved whole to another
+   boundary, forward or reversed, or reversed in place; at most R (2R - 1) for R runs): each is
+   placed by exact DM, cut off at the best value so far, and the best that beats the plan is taken
+   to a local optimum, until none does. On obj4 (five faces of 10 goals) the descent takes the
+   starts' local optimum from 3.893 s to 3.784 s in 1 s, a face sequence the default search finds
+   by chance after 20 to 125 kicks. Over five seeds on obj4, obj5 and obj6, mean T against 0.5.0's
+   60-s T (``docs/results/beyond/joint_speed_seeds_run*.md``, ``joint_speed_seeds_default*.md``):
+   at 10 s +1.5 %, +1.6 %, +1.5 % (the default: +5.3 %, +3.9 %, +2.7 %); at 20 s +0.4 %, +0.5 %,
+   +0.7 % (+0.3 %, +1.5 %, +0.4 %); at 60 s -0.7 %, -0.8 %, -1.2 % (-0.2 %, -1.1 %, -0.4 %).
+
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
 (cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
 from each vertex of stage s back home), over the moves not known to collide. A candidate that
@@ -94,7 +109,7 @@ from armtable.planners.search.matrix import goal_distance_matrix
 from armtable.planners.solution import Solution, SolveStats
 
 __all__ = ["KICKS", "START_METHODS", "JointOptimizer", "JointOptions", "OrderTables", "cluster_relocation",
-           "configuration_path", "configuration_tour", "double_bridge"]  # fmt: skip
+           "configuration_path", "configuration_tour", "double_bridge", "face_runs", "run_moves"]  # fmt: skip
 
 #: What ``JointOptions.start_method`` takes: a Table II method, or ``"none"`` (no pipeline start).
 START_METHODS: tuple[str, ...] = (*METHODS, "none")
@@ -136,6 +151,14 @@ class JointOptions:
         10 is a candidate default: at 60 s on obj4..obj6 (seed 0,
         ``docs/results/beyond/joint_tour_trials.md``) it made 1.01x to 1.11x the kicks and ended
         -0.2 % to +0.1 % from the default; it needs runs over seeds before it can become one.
+    run_moves : run moves evaluated per round of the run descent (0: no run descent). A *run* is a
+        maximal stretch of consecutive goals on one face; a run move takes one run out whole and puts
+        it back at another boundary between the others (or reverses it in place), forward or
+        reversed (:func:`run_moves`; R runs give at most R (2R - 1) of them, all evaluated when
+        there are at most this many, else this many drawn at random). Each new best plan (the best start's
+        local optimum, and every kick that beats the best) gets a best-improvement descent: every
+        run move placed by exact DM, the best one that beats the plan taken to a local optimum,
+        until none does (module docstring).
     accept_within : kicks start from the current plan, which moves to any kick's local optimum
         whose T is below the best T times ``1 + accept_within`` (and back to the best whenever a
         kick beats it); 0: the current plan is always the best (the plain iterated local search).
@@ -163,6 +186,7 @@ class JointOptions:
     kick_span: int = 24
     workers: int = 1
     tour_trials: int | None = None
+    run_moves: int = 0
     accept_within: float = 0.0
     collision: str = "certified"
     margin: float = 0.0
@@ -186,6 +210,8 @@ class JointOptions:
             object.__setattr__(self, "start_order", tuple(int(i) for i in order))
         if self.start_method == "none" and self.start_order is None and not self.matrix_start:
             raise ValueError("start_method 'none' without matrix_start needs a start_order")
+        if not (_is_integer(self.run_moves) and self.run_moves >= 0):
+            raise ValueError(f"run_moves must be an integer >= 0, got {self.run_moves!r}")
         for name in ("segment_evaluations", "max_kicks", "start_max_orders"):
             value = getattr(self, name)
             if value is not None and value < 0:
@@ -358,12 +384,7 @@ def cluster_relocation(order: Sequence[int], faces: Sequence[str], rng: np.rando
     either end), reversed with probability 1/2. Orders of one run get a double bridge instead.
     """
     order = [int(g) for g in order]
-    runs: list[list[int]] = []
-    for g in order:
-        if runs and faces[runs[-1][-1]] == faces[g]:
-            runs[-1].append(g)
-        else:
-            runs.append([g])
+    runs = face_runs(order, faces)
     if len(runs) < 2:
         return double_bridge(order, rng)
     r = int(rng.integers(len(runs)))
@@ -374,6 +395,40 @@ def cluster_relocation(order: Sequence[int], faces: Sequence[str], rng: np.rando
     k = places[int(rng.integers(len(places)))]
     runs.insert(k, moved)
     return [g for run in runs for g in run]
+
+
+def face_runs(order: Sequence[int], faces: Sequence[str]) -> list[list[int]]:
+    """``order`` cut into its runs: maximal stretches of consecutive goals on the same face (``faces[g]``)."""
+    runs: list[list[int]] = []
+    for g in order:
+        g = int(g)
+        if runs and faces[runs[-1][-1]] == faces[g]:
+            runs[-1].append(g)
+        else:
+            runs.append([g])
+    return runs
+
+
+def run_moves(order: Sequence[int], faces: Sequence[str]) -> list[list[int]]:
+    """Every run move of ``order``: one run (:func:`face_runs`) moved whole, or reversed in place.
+
+    The run is taken out and put back at any of the R boundaries between the other R - 1 runs
+    (either end included), forward or reversed; put back where it was, only reversed. R runs give
+    at most R (2R - 1) distinct orders (two neighbours swapped arise twice; kept once), in a fixed
+    order (run, boundary, direction), each a permutation of ``order`` and none ``order`` itself.
+    """
+    runs = face_runs(order, faces)
+    seen = {tuple(int(g) for g in order)}
+    moved: list[list[int]] = []
+    for r, run in enumerate(runs):
+        rest = runs[:r] + runs[r + 1 :]
+        for k in range(len(runs)):
+            for piece in (run, run[::-1]):
+                candidate = [g for part in (*rest[:k], piece, *rest[k:]) for g in part]
+                if tuple(candidate) not in seen:  # the order itself, or one found before
+                    seen.add(tuple(candidate))
+                    moved.append(candidate)
+    return moved
 
 
 def _moves(n: int, window: int, rng: np.random.Generator) -> list[tuple[str, int, int, int]]:
@@ -447,7 +502,7 @@ class JointOptimizer:
         self.graph = self.solver.graph
         self._faces = instance.faces()
         self.counts = {"exact_evaluations": 0, "configuration_tours": 0, "segment_evaluations": 0, "kicks": 0,
-                       "window_evaluations": 0, "configuration_paths": 0}  # fmt: skip
+                       "window_evaluations": 0, "configuration_paths": 0, "run_moves": 0}  # fmt: skip
         self._deadline = np.inf
         #: The best (start kind, order, result) any local search accepted: what a time-out or
         #: Ctrl-C inside one keeps; ``_searching``: the kind of start the current search came from.
@@ -517,6 +572,37 @@ class JointOptimizer:
                     tables = OrderTables(self.graph, order)  # new collision knowledge
             if not improved:
                 return order, result
+
+    def run_descent(
+        self, order: list[int], result: SearchResult, rng: np.random.Generator
+    ) -> tuple[list[int], SearchResult]:
+        """Best-improvement descent over run moves (``run_moves``), each winner taken to a local optimum.
+
+        Every run move of ``order`` (or ``run_moves`` of them at random) is placed by exact DM, cut
+        off at the best value seen so far; the best that beats ``result`` is taken to a local
+        optimum (:meth:`local_search`), and the descent goes on from there until no run move beats
+        the plan. A run move changes the face sequence, which the configuration tours and kicks
+        rarely do: the table turns the other way, most goals change table angle and IK branch.
+        """
+        limit = self.options.run_moves
+        while True:
+            candidates = run_moves(order, self._faces)
+            if len(candidates) > limit:
+                picked = np.sort(rng.choice(len(candidates), size=limit, replace=False))
+                candidates = [candidates[i] for i in picked]
+            winner: tuple[list[int], SearchResult] | None = None
+            cutoff = result.working_time - 1e-12
+            for candidate in candidates:
+                self._check_time()
+                self.counts["run_moves"] += 1
+                found = self._dm(candidate, cutoff=cutoff)
+                if found.path is not None and found.working_time < cutoff:
+                    winner, cutoff = (candidate, found), found.working_time
+            if winner is None:
+                return order, result
+            order, result = winner
+            self._accept(order, result)
+            order, result = self.local_search(order, result, rng)
 
     def _window_move(
         self, order: list[int], result: SearchResult, rng: np.random.Generator
@@ -689,6 +775,10 @@ class JointOptimizer:
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
                 consider(kind, order, result)
+            if opts.run_moves > 0 and best is not None:
+                self._searching = best_kind
+                if consider(best_kind, *self.run_descent(best_order, best, rng)):
+                    say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
             if pool is not None:
                 pool.begin_rounds()
             current_order, current = best_order, best  # where kicks start: the best, or near it
@@ -702,6 +792,8 @@ class JointOptimizer:
                         continue
                     if consider(best_kind, *found):
                         say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                        if opts.run_moves > 0 and consider(best_kind, *self.run_descent(best_order, best, rng)):
+                            say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
                         current_order, current = best_order, best
                     elif opts.accept_within > 0 and found[1].working_time < near * best.working_time:
                         current_order, current = found  # near the best: the next kicks start there
@@ -719,11 +811,15 @@ class JointOptimizer:
                     for key, value in outcome.counts.items():
                         self.counts[key] += value
                     pool_checks += outcome.checks
+                improved = False
                 for outcome in outcomes:
                     if outcome.order is not None and consider(best_kind, outcome.order, outcome.result):
                         say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
+                        improved = True
                 if any(outcome.time_up for outcome in outcomes):
                     raise _TimeUpError
+                if improved and opts.run_moves > 0 and consider(best_kind, *self.run_descent(best_order, best, rng)):
+                    say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
         except _TimeUpError:
             time_up = True
         except KeyboardInterrupt:

@@ -18,6 +18,8 @@ from armtable.planners.methods.joint import (
     configuration_path,
     configuration_tour,
     double_bridge,
+    face_runs,
+    run_moves,
 )
 from armtable.planners.methods.robotsp import solve_robotsp
 from armtable.planners.problem.generator import random_instance
@@ -130,6 +132,81 @@ def test_cluster_relocation_moves_one_face_run_whole():
     # One face only: the double bridge.
     one = ["top"] * 11
     assert cluster_relocation(order, one, np.random.default_rng(3)) == double_bridge(order, np.random.default_rng(3))
+
+
+def _one_run_moved(order, faces):
+    """Brute force: every distinct order of the runs as blocks, each maybe reversed, in which the
+    others keep their relative order and direction, so that it is one run moved whole or reversed."""
+    runs = face_runs(order, faces)
+    found = set()
+    for perm in itertools.permutations(range(len(runs))):
+        for flips in itertools.product((False, True), repeat=len(runs)):
+            for moved in range(len(runs)):
+                others = [r for r in perm if r != moved]
+                if others != sorted(others) or any(flips[r] for r in others):
+                    continue
+                found.add(tuple(g for r in perm for g in (runs[r][::-1] if flips[r] else runs[r])))
+    found.discard(tuple(order))
+    return found
+
+
+def test_run_moves_are_every_single_run_move_once():
+    faces = ["top"] * 3 + ["+x"] * 2 + ["-y"] * 1 + ["top"] * 2 + ["-x"] * 2
+    order = list(range(10))  # runs: 0-2 top, 3-4 +x, 5 -y, 6-7 top, 8-9 -x
+    assert face_runs(order, faces) == [[0, 1, 2], [3, 4], [5], [6, 7], [8, 9]]
+    moved = run_moves(order, faces)
+    assert len(moved) == len({tuple(m) for m in moved}), "each order once"
+    assert {tuple(m) for m in moved} == _one_run_moved(order, faces)
+    assert len(moved) <= 5 * (2 * 5 - 1)
+    # Shuffled goals, one face: reversal is the only run move.
+    rng = np.random.default_rng(0)
+    shuffled = [int(g) for g in rng.permutation(10)]
+    assert run_moves(shuffled, ["top"] * 10) == [shuffled[::-1]]
+    assert {tuple(m) for m in run_moves(shuffled, faces)} == _one_run_moved(shuffled, faces)
+
+
+def test_run_descent_ends_where_no_run_move_beats_it(inst):
+    """The descent's result is exact, below its start, and no run move of it is better under DM."""
+    opt = JointOptimizer(inst, JointOptions(start_method="gm", run_moves=1000))
+    order = [int(i) for i in opt.solver.order_for([0, 1, 2, 3, 4])]
+    start = opt._dm(order)
+    faces = inst.faces()
+    assert any(opt.exact(m) < start.working_time for m in run_moves(order, faces)), "a run move improves this start"
+    best_order, best = opt.run_descent(order, start, np.random.default_rng(0))
+    assert best.working_time < start.working_time
+    assert best.working_time == pytest.approx(opt.exact(best_order))
+    assert sorted(best_order) == sorted(order)
+    for m in run_moves(best_order, faces):
+        assert opt.exact(m) >= best.working_time - 1e-9
+    assert opt.counts["run_moves"] >= len(run_moves(order, faces))
+
+
+@pytest.mark.parametrize("limit", [3, 64])
+def test_run_moves_keep_joint_exact_deterministic_and_never_worse(inst, limit):
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=6, run_moves=limit, time_limit=300)
+    a = JointOptimizer(inst, opts).solve()
+    b = JointOptimizer(inst, opts).solve()
+    assert [int(i) for i in a.order] == [int(i) for i in b.order] and a.working_time == b.working_time
+    assert a.stats["run_moves"] >= limit and a.settings["run_moves"] == limit
+    assert a.working_time == pytest.approx(JointOptimizer(inst, opts).exact([int(i) for i in a.order]))
+    assert a.working_time <= min(a.stats["start_working_times_s"].values()) + 1e-12
+    assert verify_solution(inst, a.to_dict()).valid
+    plain = JointOptimizer(inst, JointOptions(start_method="gm", start_max_orders=1, max_kicks=6)).solve()
+    assert plain.stats["run_moves"] == 0
+
+
+def test_run_moves_option_is_checked(tmp_path, capsys):
+    for bad in (-1, True, 2.5):
+        with pytest.raises(ValueError, match="run_moves must be an integer >= 0"):
+            JointOptions(run_moves=bad)
+    from armtable.cli import main
+
+    out = tmp_path / "x.json"
+    assert main(["solve", "obj1", "--method", "dm", "--run-moves", "5", "--out", str(out)]) == 2
+    assert "--run-moves" in capsys.readouterr().err
+    assert main(["solve", "obj1", "--method", "joint", "--run-moves", "-1", "--out", str(out)]) == 2
+    assert "--run-moves" in capsys.readouterr().err
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("kick", ["window", "cluster"])
@@ -350,8 +427,9 @@ def test_a_kick_gives_the_same_answer_whatever_verdicts_are_cached(inst):
     assert found
 
 
-def test_workers_are_exact_reproducible_and_verify(inst):
-    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=5, workers=2, time_limit=300)
+@pytest.mark.parametrize("limit", [0, 64])
+def test_workers_are_exact_reproducible_and_verify(inst, limit):
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=5, workers=2, run_moves=limit, time_limit=300)
     a = JointOptimizer(inst, opts).solve()
     b = JointOptimizer(inst, opts).solve()
     assert a.feasible and [int(i) for i in a.order] == [int(i) for i in b.order]
