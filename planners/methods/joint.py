@@ -62,9 +62,10 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    boundary, forward or reversed, or reversed in place; at most R (2R - 1) for R runs): each is
    placed by exact DM, cut off at the best value so far, and the best that beats the plan is taken
    to a local optimum, until none does. On obj4 (five faces of 10 goals) the descent takes the
-   starts' local optimum from 3.893 s to 3.784 s in 1 s, a face sequence the default search finds
-   by chance after 20 to 125 kicks. Over five seeds on obj4, obj5 and obj6, mean T against 0.5.0's
-   60-s T (``docs/results/beyond/joint_speed_seeds_run*.md``, ``joint_speed_seeds_default*.md``):
+   starts' local optimum from 3.893 s to 3.784 s in 1 s, to a face sequence the default search
+   finds only by chance (at kick 21 in ``benchmarks/joint_trace.py``'s trace). Over five seeds on
+   obj4, obj5 and obj6, mean T against 0.5.0's 60-s T (``docs/results/beyond/joint_speed_seeds_run*.md``,
+   ``joint_speed_seeds_default*.md``):
    at 10 s +1.5 %, +1.6 %, +1.5 % (the default: +5.3 %, +3.9 %, +2.7 %); at 20 s +0.4 %, +0.5 %,
    +0.7 % (+0.3 %, +1.5 %, +0.4 %); at 60 s -0.7 %, -0.8 %, -1.2 % (-0.2 %, -1.1 %, -0.4 %).
 
