@@ -143,9 +143,9 @@ def _cmd_info(args: argparse.Namespace) -> int:
 #: Flags of ``solve`` every method gets when its options have the field (they have defaults).
 _COMMON_FIELDS = ("time_limit", "seed", "time_model")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
-_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "run_moves", "collision",
-                  "margin",
-                  "start_method", "start_time_limit", "tsp", "tilt_step", "tilt_range")  # fmt: skip
+_METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "run_moves",
+                  "collision", "margin", "start_method", "start_time_limit",
+                  "tsp", "tilt_step", "tilt_range")  # fmt: skip
 
 
 def _solve_options(args: argparse.Namespace) -> object:

@@ -756,6 +756,11 @@ class JointOptimizer:
             history.append((round(time.perf_counter() - clock, 3), result.working_time))
             return True
 
+        def descend() -> None:
+            """The run descent (``run_moves`` > 0) from the best plan, which it replaces if it beats it."""
+            if opts.run_moves > 0 and consider(best_kind, *self.run_descent(best_order, best, rng)):
+                say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
+
         for kind, order, result in starts:
             consider(kind, order, result)
         try:
@@ -776,10 +781,9 @@ class JointOptimizer:
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
                 consider(kind, order, result)
-            if opts.run_moves > 0 and best is not None:
+            if best is not None:
                 self._searching = best_kind
-                if consider(best_kind, *self.run_descent(best_order, best, rng)):
-                    say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
+                descend()
             if pool is not None:
                 pool.begin_rounds()
             current_order, current = best_order, best  # where kicks start: the best, or near it
@@ -793,8 +797,7 @@ class JointOptimizer:
                         continue
                     if consider(best_kind, *found):
                         say(f"{stamp()} kick {self.counts['kicks']}: T = {best.working_time:.4f} s")
-                        if opts.run_moves > 0 and consider(best_kind, *self.run_descent(best_order, best, rng)):
-                            say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
+                        descend()
                         current_order, current = best_order, best
                     elif opts.accept_within > 0 and found[1].working_time < near * best.working_time:
                         current_order, current = found  # near the best: the next kicks start there
@@ -819,8 +822,8 @@ class JointOptimizer:
                         improved = True
                 if any(outcome.time_up for outcome in outcomes):
                     raise _TimeUpError
-                if improved and opts.run_moves > 0 and consider(best_kind, *self.run_descent(best_order, best, rng)):
-                    say(f"{stamp()} run moves: T = {best.working_time:.4f} s")
+                if improved:
+                    descend()
         except _TimeUpError:
             time_up = True
         except KeyboardInterrupt:
