@@ -144,7 +144,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 _COMMON_FIELDS = ("time_limit", "seed", "time_model")
 #: Flags of ``solve`` for some methods only: giving one to a method without it is an error.
 _METHOD_FIELDS = ("one_branch", "max_orders", "max_kicks", "kick", "workers", "tour_trials", "run_moves",
-                  "collision", "margin", "start_method", "start_time_limit",
+                  "collision", "margin", "start_method", "start_time_limit", "start_max_orders",
                   "tsp", "tilt_step", "tilt_range")  # fmt: skip
 
 
@@ -447,6 +447,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     so.add_argument("--start-time-limit", type=real(0.0, MAX_TIME_LIMIT, low_open=True),
                     help="joint and gtsp_lkh: time limit of the starting pipeline in s (default half of --time-limit;"
                     " gtsp_lkh: a quarter)")  # fmt: skip
+    so.add_argument("--start-max-orders", type=integer(1, 10**9),
+                    help="joint: order limit of the starting pipeline (default: until it converges or its time"
+                    " limit; 1: one order, the rest of the time to the local search)")  # fmt: skip
     so.add_argument("--no-matrix-start", action="store_true",
                     help="joint: no start from LKH's tour on the cheapest-move matrix")
     so.add_argument("--collision", choices=["certified", "sampled"],

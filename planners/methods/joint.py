@@ -57,7 +57,7 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    consecutive goals on one face; the face sequence fixes which way the table turns, and with it
    most goals' table angles and IK branches. Configuration tours keep every configuration and so
    every face sequence; a double bridge changes it only when its cuts fall on run boundaries. So
-   each new best plan (the best start's local optimum, and every kick that beats the best) gets a
+   every start's local optimum, and every kick that beats the best, gets a
    best-improvement descent over run moves (:func:`run_moves`: one run moved whole to another
    boundary, forward or reversed, or reversed in place; at most R (2R - 1) for R runs): each is
    placed by exact DM, cut off at the best value so far, and the best that beats the plan is taken
@@ -67,7 +67,17 @@ DM over all positioner poses (table angles; tilts too on a tilt-rotate cell) and
    obj4, obj5 and obj6, mean T against 0.5.0's 60-s T (``docs/results/beyond/joint_speed_seeds_run*.md``,
    ``joint_speed_seeds_default*.md``):
    at 10 s +1.5 %, +1.6 %, +1.5 % (the default: +5.3 %, +3.9 %, +2.7 %); at 20 s +0.4 %, +0.5 %,
-   +0.7 % (+0.3 %, +1.5 %, +0.4 %); at 60 s -0.7 %, -0.8 %, -1.2 % (-0.2 %, -1.1 %, -0.4 %).
+   +0.7 % (+0.3 %, +1.5 %, +0.4 %); at 60 s -0.7 %, -0.8 %, -1.2 % (-0.2 %, -1.1 %, -0.4 %)
+   (0.10.0, when only the best start was descended). Every start is descended since 0.11.0:
+   the best start's basin can be the wrong one (with ``start_method="none"`` the matrix start's
+   descent ends at 3.8045 s on obj4 on three seeds of five and no kick leaves it in 20 s, while
+   on obj5 and obj6 it is the better basin). With ``start_max_orders=1`` as well (the pipeline's
+   first order only: 0.3 s instead of about 3 s on obj6), 20 s end, on the same five seeds, at
+   +0.06 %, 0.00 %, +0.23 %, -0.01 %, -1.67 % and -1.61 % from 0.5.0's 60-s T on obj1..obj6 (the
+   default of the same session: +1.00 %, +0.33 %, +0.26 %, +0.88 %, +1.76 %, +0.92 %), 60 s at
+   -0.66 %, -2.63 % and -1.90 % on obj4..obj6, and 10 s at +0.06 %, +0.06 %, +4.28 %, +0.65 %,
+   -1.05 % and -0.92 % (the default: +2.30 % to +6.75 %; obj3 is its weak object)
+   (``docs/results/beyond/joint_speed_seeds_fast*.md``).
 
 Incremental evaluation of a segment move: the current order keeps forward tables ``F_s``
 (cheapest cost from home to each vertex of stage s) and backward tables ``B_s`` (cheapest cost
@@ -130,7 +140,9 @@ class JointOptions:
     start_time_limit : time limit of the starting pipeline (s); None: half of ``time_limit``.
     start_order : a warm start: goal indices (a permutation of 0..N-1), placed by DM and taken
         to a local optimum first; None: none. The result is never above its DM value.
-    start_max_orders : order limit of the starting pipeline (None: to convergence).
+    start_max_orders : order limit of the starting pipeline (None: to convergence). 1 (the pipeline's
+        first order only) leaves the local search the time the pipeline would take (about 3 s on
+        obj6); with ``run_moves`` 64 it is the fastest setting measured (module docstring, 5.).
     matrix_start : also start from LKH's tour on the cheapest-move matrix
         (:func:`armtable.planners.search.matrix.goal_distance_matrix`), placed by DM.
     segment_evaluations : segment moves screened each time the configuration tours converge,
@@ -156,8 +168,8 @@ class JointOptions:
         maximal stretch of consecutive goals on one face; a run move takes one run out whole and puts
         it back at another boundary between the others (or reverses it in place), forward or
         reversed (:func:`run_moves`; R runs give at most R (2R - 1) of them, all evaluated when
-        there are at most this many, else this many drawn at random). Each new best plan (the best start's
-        local optimum, and every kick that beats the best) gets a best-improvement descent: every
+        there are at most this many, else this many drawn at random). Every start's local optimum,
+        and every kick that beats the best, gets a best-improvement descent: every
         run move placed by exact DM, the best one that beats the plan taken to a local optimum,
         until none does (module docstring).
     accept_within : kicks start from the current plan, which moves to any kick's local optimum
@@ -780,10 +792,10 @@ class JointOptimizer:
                 self._searching = kind
                 order, result = self.local_search(order, result, rng)
                 say(f"{stamp()} local optimum from {kind}: T = {result.working_time:.4f} s")
+                if opts.run_moves > 0:  # every start's: the best start's local optimum may be a trap
+                    order, result = self.run_descent(order, result, rng)
+                    say(f"{stamp()} run moves from {kind}: T = {result.working_time:.4f} s")
                 consider(kind, order, result)
-            if best is not None:
-                self._searching = best_kind
-                descend()
             if pool is not None:
                 pool.begin_rounds()
             current_order, current = best_order, best  # where kicks start: the best, or near it

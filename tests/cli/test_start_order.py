@@ -125,3 +125,27 @@ def test_joint_needs_a_start(files, tmp_path, capsys):
     line = _error_line(capsys)
     assert line.startswith("armtable: error: <command line>: --start-method: none with --no-matrix-start"), line
     assert not out.exists()
+
+
+def test_start_max_orders_limits_the_pipeline_start(files, tmp_path, capsys):
+    """``--start-max-orders K``: the pipeline start tries K orders (1: the first only); joint only."""
+    path, _ = files
+    runs = {}
+    for k in (1, 3):
+        out = tmp_path / f"k{k}.json"
+        argv = ["solve", str(path), "--method", "joint", "--start-method", "gm", "--start-max-orders", str(k),
+                "--max-kicks", "1", "--quiet", "--no-bound", "--out", str(out)]  # fmt: skip
+        assert main(argv) == 0
+        runs[k] = json.loads(out.read_text())
+        assert runs[k]["settings"]["start_max_orders"] == k
+    assert runs[1]["stats"]["orders_tried"] == 1 < runs[3]["stats"]["orders_tried"] <= 3
+    # The pipeline's first order is the same in both, so its T with one order is never below its T with three.
+    starts = [runs[k]["stats"]["start_working_time_s"] for k in (1, 3)]
+    assert starts[1] <= starts[0] + 1e-12
+    out = tmp_path / "bad.json"
+    capsys.readouterr()
+    assert main(["solve", str(path), "--method", "gm", "--start-max-orders", "1", "--quiet", "--out", str(out)]) == 2
+    assert "--start-max-orders" in _error_line(capsys)
+    assert main(["solve", str(path), "--method", "joint", "--start-max-orders", "0", "--quiet", "--out", str(out)]) == 2
+    assert "--start-max-orders" in capsys.readouterr().err
+    assert not out.exists()

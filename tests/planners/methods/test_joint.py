@@ -195,6 +195,31 @@ def test_run_moves_keep_joint_exact_deterministic_and_never_worse(inst, limit):
     assert plain.stats["run_moves"] == 0
 
 
+def test_every_start_gets_a_run_descent():
+    """With run moves, each start's local optimum is descended, and the best of those is the result.
+
+    On this instance the two starts differ (the gm pipeline's and the matrix tour's), so both are searched.
+    """
+    import re
+
+    inst = random_instance(10, np.random.default_rng(3), name="ten")
+    lines: list[str] = []
+    opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=0, run_moves=1000, time_limit=300)
+    opt = JointOptimizer(inst, opts)
+    sol = opt.solve(progress=lines.append)
+    found = {kind: {step: float(value) for step, k, value in
+                    re.findall(r"(local optimum|run moves) from (\w+): T = ([\d.]+) s", "\n".join(lines)) if k == kind}
+             for kind in ("gm", "matrix_lkh")}  # fmt: skip
+    searched = [kind for kind, steps in found.items() if steps]
+    assert searched == ["gm", "matrix_lkh"]
+    for kind in searched:
+        assert found[kind]["run moves"] <= found[kind]["local optimum"] + 1e-4, kind
+    assert sol.working_time == pytest.approx(min(found[kind]["run moves"] for kind in searched), abs=1e-4)
+    order = [int(i) for i in sol.order]
+    for m in run_moves(order, inst.faces()):
+        assert opt.exact(m) >= sol.working_time - 1e-9
+
+
 def test_run_moves_option_is_checked(tmp_path, capsys):
     for bad in (-1, True, 2.5):
         with pytest.raises(ValueError, match="run_moves must be an integer >= 0"):
