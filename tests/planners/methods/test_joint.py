@@ -4,6 +4,7 @@ are optimal for their configurations (brute force), and results verify."""
 from __future__ import annotations
 
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -200,8 +201,6 @@ def test_every_start_gets_a_run_descent():
 
     On this instance the two starts differ (the gm pipeline's and the matrix tour's), so both are searched.
     """
-    import re
-
     inst = random_instance(10, np.random.default_rng(3), name="ten")
     lines: list[str] = []
     opts = JointOptions(start_method="gm", start_max_orders=1, max_kicks=0, run_moves=1000, time_limit=300)
